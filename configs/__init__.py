@@ -1,0 +1,3 @@
+"""Built-in tasks: one module per robot family, each with its config subclasses and register() calls."""
+
+from configs import anymal_c, cubebot  # noqa: F401

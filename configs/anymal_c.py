@@ -1,0 +1,68 @@
+"""ANYmal C (ANYbotics) on flat ground: legged_gym's anymal_c_flat task."""
+
+from legged_lab.envs.base.legged_robot import LeggedRobot
+from legged_lab.envs.base.legged_robot_config import LeggedRobotCfg, LeggedRobotCfgPPO
+from legged_lab.tasks.registry import register
+
+
+class AnymalCFlatCfg(LeggedRobotCfg):
+    class init_state(LeggedRobotCfg.init_state):
+        pos = [0.0, 0.0, 0.6]
+        default_joint_angles = {
+            "LF_HAA": 0.0, "LH_HAA": 0.0, "RF_HAA": 0.0, "RH_HAA": 0.0,
+            "LF_HFE": 0.4, "LH_HFE": -0.4, "RF_HFE": 0.4, "RH_HFE": -0.4,
+            "LF_KFE": -0.8, "LH_KFE": 0.8, "RF_KFE": -0.8, "RH_KFE": 0.8,
+        }
+
+    class control(LeggedRobotCfg.control):
+        stiffness = {"HAA": 80.0, "HFE": 80.0, "KFE": 80.0}
+        damping = {"HAA": 2.0, "HFE": 2.0, "KFE": 2.0}
+        action_scale = 0.5
+        decimation = 4
+
+    class asset(LeggedRobotCfg.asset):
+        file = "{LEGGED_LAB_ROBOTS}/anymal_c/anymal_c.urdf.xacro"
+        name = "anymal_c"
+        foot_name = "FOOT"
+        penalize_contacts_on = ["SHANK", "THIGH"]
+        terminate_after_contacts_on = ["base"]
+        self_collisions = False
+
+    class commands(LeggedRobotCfg.commands):
+        heading_command = False
+        resampling_time = 4.0
+
+        class ranges(LeggedRobotCfg.commands.ranges):
+            ang_vel_yaw = [-1.5, 1.5]
+
+    class domain_rand(LeggedRobotCfg.domain_rand):
+        friction_range = [0.0, 1.5]
+        randomize_base_mass = True
+        added_mass_range = [-5.0, 5.0]
+
+    class rewards(LeggedRobotCfg.rewards):
+        base_height_target = 0.5
+        max_contact_force = 350.0
+
+        class scales(LeggedRobotCfg.rewards.scales):
+            orientation = -5.0
+            torques = -0.000025
+            feet_air_time = 2.0
+
+
+class AnymalCFlatCfgPPO(LeggedRobotCfgPPO):
+    class runner(LeggedRobotCfgPPO.runner):
+        experiment_name = "flat_anymal_c"
+        max_iterations = 300
+
+    class actor(LeggedRobotCfgPPO.actor):
+        hidden_dims = [128, 64, 32]
+
+    class critic(LeggedRobotCfgPPO.critic):
+        hidden_dims = [128, 64, 32]
+
+    class algorithm(LeggedRobotCfgPPO.algorithm):
+        entropy_coef = 0.01
+
+
+register("anymal_flat", LeggedRobot, AnymalCFlatCfg, AnymalCFlatCfgPPO, aliases=("anymal_c_flat",))

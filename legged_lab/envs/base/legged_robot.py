@@ -1,0 +1,485 @@
+"""LeggedRobot: legged_gym's base environment as an rsl-rl VecEnv over MuJoCo Warp worlds.
+
+Everything per world is a torch tensor on the simulation device; most of the state tensors are
+zero-copy views of the simulator's warp arrays. ``step()`` never synchronizes with the host: resets,
+command resampling and logging are masked tensor operations, not index lists.
+
+Reward terms are ``_reward_<name>`` methods and observation terms ``_obs_<name>`` methods; the
+config lists which are used (non-zero reward scales; observation name lists).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+from rsl_rl.env import VecEnv
+from tensordict import TensorDict
+
+from legged_lab.envs.base.legged_robot_config import LeggedRobotCfg
+from legged_lab.robots.description import build_robot
+from legged_lab.sim.simulator import Simulator
+from legged_lab.utils.config import ConfigError, class_to_dict
+from legged_lab.utils.math import quat_rotate, quat_rotate_inverse, random_quat, wrap_to_pi
+
+
+def _match_by_name(names: list[str], table: dict, what: str, required: bool) -> np.ndarray:
+    """Per-joint values from a {name substring: value} table (legged_gym's convention)."""
+    values = np.zeros(len(names))
+    for i, name in enumerate(names):
+        hits = [v for key, v in table.items() if key in name]
+        if hits:
+            values[i] = hits[0]
+        elif required:
+            raise ConfigError(
+                f"no {what} given for joint '{name}'; add a key matching it to control.{what} (keys: {list(table)})"
+            )
+    return values
+
+
+def _bodies_matching(body_names: list[str], patterns: list[str]) -> list[int]:
+    return [i for i, name in enumerate(body_names) if any(p in name for p in patterns)]
+
+
+class LeggedRobot(VecEnv):
+    """Batched legged robot with PD control, velocity commands and legged_gym's reward terms."""
+
+    def __init__(self, cfg: LeggedRobotCfg, device: str = "cpu", headless: bool = True) -> None:
+        self.cfg = cfg
+        self.headless = headless
+        self.device = torch.device(device if device != "cuda" else "cuda:0")
+        self.num_envs = int(cfg.env.num_envs)
+        self.dt = cfg.control.decimation * cfg.sim.dt
+        self.max_episode_length_s = cfg.env.episode_length_s
+        self.max_episode_length = int(math.ceil(self.max_episode_length_s / self.dt))
+        self.push_interval = int(math.ceil(cfg.domain_rand.push_interval_s / self.dt))
+        self.resampling_interval = max(1, int(round(cfg.commands.resampling_time / self.dt)))
+
+        self.robot = build_robot(cfg.asset, cfg.sim, cfg.terrain, cfg.viewer.camera_distance)
+        self.mj_model = self.robot.model
+        self.floating_base = not cfg.asset.fix_base_link
+        self._init_joints()
+        randomized = []
+        if cfg.domain_rand.randomize_friction:
+            randomized.append("geom_friction")
+        if cfg.domain_rand.randomize_base_mass:
+            randomized.append("body_mass")
+        self.sim = Simulator(
+            self.mj_model, self.num_envs, str(self.device), cfg.control.decimation, cfg.control.control_type,
+            self.p_gains.cpu().numpy(), self.d_gains.cpu().numpy(), self.torque_limits.cpu().numpy(),
+            randomized_fields=tuple(randomized), nconmax=cfg.sim.nconmax or None, njmax=cfg.sim.njmax or None,
+            self_collisions=cfg.asset.self_collisions, use_cuda_graph=cfg.sim.use_cuda_graph,
+        )
+        self._init_buffers()
+        self._prepare_reward_function()
+        self._prepare_observations()
+        self._randomize_model()
+        self.reset()
+
+    # ---------------------------------------------------------------------------------------------
+    # set-up
+    def _init_joints(self) -> None:
+        cfg, joints = self.cfg, self.robot.joints
+        self.dof_names = joints.names
+        self.num_dof = self.num_actions = len(joints.names)
+        dev = self.device
+        f = lambda a: torch.tensor(np.asarray(a), dtype=torch.float32, device=dev)  # noqa: E731
+        self.default_dof_pos = f(_match_by_name(joints.names, cfg.init_state.default_joint_angles, "angle", False))
+        gains_required = cfg.control.control_type in ("P", "V")
+        self.p_gains = f(_match_by_name(joints.names, cfg.control.stiffness, "stiffness", gains_required))
+        self.d_gains = f(_match_by_name(joints.names, cfg.control.damping, "damping", gains_required))
+        self.torque_limits = f(joints.effort)
+        self.dof_vel_limits = f(joints.velocity)
+        # Soft position limits: a fraction of the range around its middle (legged_gym's soft_dof_pos_limit).
+        lower, upper = f(joints.lower), f(joints.upper)
+        middle, half = (lower + upper) / 2, (upper - lower) / 2 * cfg.rewards.soft_dof_pos_limit
+        finite = torch.isfinite(lower) & torch.isfinite(upper)
+        self.dof_pos_limits = torch.stack(
+            (torch.where(finite, middle - half, lower), torch.where(finite, middle + half, upper)), dim=1
+        )
+
+    def _init_buffers(self) -> None:
+        n, dev, sim = self.num_envs, self.device, self.sim
+        nq0, nv0 = (7, 6) if self.floating_base else (0, 0)
+        # Views into the simulator's state.
+        self.dof_pos = sim.qpos[:, nq0:nq0 + self.num_dof]
+        self.dof_vel = sim.qvel[:, nv0:nv0 + self.num_dof]
+        self.torques = sim.torques
+        self.contact_forces = sim.contact_forces  # (n, nbody, 3)
+        self.body_pos = sim.xpos
+        if self.floating_base:
+            self.root_pos = sim.qpos[:, 0:3]
+            self.root_quat = sim.qpos[:, 3:7]
+            self.root_lin_vel_w = sim.qvel[:, 0:3]
+            self.root_ang_vel_b = sim.qvel[:, 3:6]  # MuJoCo's free joint angular velocity is in the body frame
+        else:
+            self.root_pos = sim.xpos[:, 1]
+            self.root_quat = sim.xquat[:, 1]
+            self.root_lin_vel_w = torch.zeros(n, 3, device=dev)
+            self.root_ang_vel_b = torch.zeros(n, 3, device=dev)
+
+        self.gravity_vec = torch.tensor([0.0, 0.0, -1.0], device=dev).repeat(n, 1)
+        self.forward_vec = torch.tensor([1.0, 0.0, 0.0], device=dev).repeat(n, 1)
+        self.base_quat = self.root_quat.clone()
+        self.base_lin_vel = torch.zeros(n, 3, device=dev)
+        self.base_ang_vel = torch.zeros(n, 3, device=dev)
+        self.projected_gravity = torch.zeros(n, 3, device=dev)
+        self._refresh_base_state()
+
+        self.actions = torch.zeros(n, self.num_actions, device=dev)
+        self.last_actions = torch.zeros_like(self.actions)
+        self.last_dof_vel = torch.zeros(n, self.num_dof, device=dev)
+        self.commands = torch.zeros(n, self.cfg.commands.num_commands, device=dev)
+        os = self.cfg.normalization.obs_scales
+        self.commands_scale = torch.tensor([os.lin_vel, os.lin_vel, os.ang_vel], device=dev)
+        self.rew_buf = torch.zeros(n, device=dev)
+        self.reset_buf = torch.ones(n, dtype=torch.long, device=dev)
+        self.time_out_buf = torch.zeros(n, dtype=torch.bool, device=dev)
+        self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
+        self.common_step_counter = 0
+
+        names = self.robot.body_names
+        a = self.cfg.asset
+        self.feet_indices = torch.tensor(_bodies_matching(names, [a.foot_name]), dtype=torch.long, device=dev)
+        self.penalised_contact_indices = torch.tensor(
+            _bodies_matching(names, a.penalize_contacts_on), dtype=torch.long, device=dev)
+        self.termination_contact_indices = torch.tensor(
+            _bodies_matching(names, a.terminate_after_contacts_on), dtype=torch.long, device=dev)
+        self.feet_air_time = torch.zeros(n, len(self.feet_indices), device=dev)
+        self.last_contacts = torch.zeros(n, len(self.feet_indices), dtype=torch.bool, device=dev)
+        self.friction_coeffs = torch.full((n, 1), self.cfg.terrain.static_friction, device=dev)
+        self.added_mass = torch.zeros(n, 1, device=dev)
+        self.extras: dict = {"log": {}, "time_outs": self.time_out_buf}
+
+    def _prepare_reward_function(self) -> None:
+        """Collect _reward_<name> for every non-zero scale; scales are multiplied by dt once here."""
+        scales = class_to_dict(self.cfg.rewards.scales)
+        self.reward_scales = {k: float(v) * self.dt for k, v in scales.items() if v != 0}
+        for name in self.reward_scales:
+            if not hasattr(self, f"_reward_{name}"):
+                known = sorted(m[len("_reward_"):] for m in dir(self) if m.startswith("_reward_"))
+                raise ConfigError(f"unknown reward term '{name}' in rewards.scales; known terms: {', '.join(known)}")
+        self.reward_names = [k for k in self.reward_scales if k != "termination"]
+        self.reward_functions = [getattr(self, f"_reward_{k}") for k in self.reward_names]
+        self.episode_sums = {k: torch.zeros(self.num_envs, device=self.device) for k in self.reward_scales}
+        # Sums of each env's last finished episode: logging them needs no knowledge of which envs reset.
+        self.last_episode_sums = {k: torch.zeros(self.num_envs, device=self.device) for k in self.reward_scales}
+
+    def _prepare_observations(self) -> None:
+        obs_cfg = self.cfg.observations
+        for group in ("policy", "critic"):
+            for name in getattr(obs_cfg, group):
+                if not hasattr(self, f"_obs_{name}"):
+                    known = sorted(m[len("_obs_"):] for m in dir(self) if m.startswith("_obs_"))
+                    raise ConfigError(f"unknown observation term '{name}' in observations.{group}; "
+                                      f"known terms: {', '.join(known)}")
+        self.obs_terms = {g: [getattr(self, f"_obs_{k}") for k in getattr(obs_cfg, g)] for g in ("policy", "critic")}
+        # Noise vector of the policy group, built from the sizes of the terms.
+        noise_table = self._observation_noise()
+        parts = [torch.full((fn().shape[1],), noise_table.get(name, 0.0), device=self.device)
+                 for name, fn in zip(obs_cfg.policy, self.obs_terms["policy"])]
+        self.noise_scale_vec = torch.cat(parts) * self.cfg.noise.noise_level
+        self.add_noise = self.cfg.noise.add_noise
+        self.num_obs = int(self.noise_scale_vec.shape[0])
+
+    def _observation_noise(self) -> dict[str, float]:
+        """Uniform noise amplitude per observation term, in observation (scaled) units."""
+        ns, os = self.cfg.noise.noise_scales, self.cfg.normalization.obs_scales
+        return {
+            "base_lin_vel": ns.lin_vel * os.lin_vel,
+            "base_ang_vel": ns.ang_vel * os.ang_vel,
+            "projected_gravity": ns.gravity,
+            "dof_pos": ns.dof_pos * os.dof_pos,
+            "dof_vel": ns.dof_vel * os.dof_vel,
+        }
+
+    def _randomize_model(self) -> None:
+        """Per-world friction and base mass (legged_gym's domain randomization), drawn once."""
+        dr, n, dev = self.cfg.domain_rand, self.num_envs, self.device
+        if dr.randomize_friction:
+            lo, hi = dr.friction_range
+            self.friction_coeffs = torch.rand(n, 1, device=dev) * (hi - lo) + lo
+            # MuJoCo combines two geoms' friction with max(): set floor and robot alike.
+            self.sim.model_fields["geom_friction"][:, :, 0] = self.friction_coeffs
+        if dr.randomize_base_mass:
+            lo, hi = dr.added_mass_range
+            self.added_mass = torch.rand(n, 1, device=dev) * (hi - lo) + lo
+            base = 1  # the root link is the first body after the world
+            mass = self.sim.model_fields["body_mass"]
+            mass[:, base] = float(self.mj_model.body_mass[base]) + self.added_mass[:, 0]
+
+    # ---------------------------------------------------------------------------------------------
+    # VecEnv interface
+    def get_observations(self) -> TensorDict:
+        return self.obs_dict
+
+    def reset(self) -> tuple[TensorDict, dict]:
+        """Reset every world."""
+        self.reset_idx(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
+        self.compute_observations()
+        return self.obs_dict, self.extras
+
+    def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
+        clip = self.cfg.normalization.clip_actions
+        self.actions.copy_(torch.clamp(actions, -clip, clip))
+        self.sim.joint_target.copy_(self._joint_targets(self.actions))
+        self.sim.step()
+        self.post_physics_step()
+        return self.obs_dict, self.rew_buf, self.reset_buf, self.extras
+
+    def _joint_targets(self, actions: torch.Tensor) -> torch.Tensor:
+        scaled = actions * self.cfg.control.action_scale
+        if self.cfg.control.control_type == "P":
+            return scaled + self.default_dof_pos
+        return scaled
+
+    # ---------------------------------------------------------------------------------------------
+    # step internals
+    def _refresh_base_state(self) -> None:
+        self.base_quat[:] = self.root_quat
+        self.base_lin_vel[:] = quat_rotate_inverse(self.base_quat, self.root_lin_vel_w)
+        self.base_ang_vel[:] = self.root_ang_vel_b
+        self.projected_gravity[:] = quat_rotate_inverse(self.base_quat, self.gravity_vec)
+
+    def post_physics_step(self) -> None:
+        self.episode_length_buf += 1
+        self.common_step_counter += 1
+        self._refresh_base_state()
+        self._post_physics_step_callback()
+        self.check_termination()
+        self.compute_reward()
+        self.reset_idx(self.reset_buf.bool())
+        self._refresh_base_state()
+        self.compute_observations()
+        self.last_actions[:] = self.actions
+        self.last_dof_vel[:] = self.dof_vel
+        if self.common_step_counter % self.cfg.sim.overflow_check_interval == 0:
+            self.sim.check_overflow()
+
+    def _post_physics_step_callback(self) -> None:
+        resample = (self.episode_length_buf % self.resampling_interval) == 0
+        self._resample_commands(resample)
+        if self.cfg.commands.heading_command:
+            forward = quat_rotate(self.base_quat, self.forward_vec)
+            heading = torch.atan2(forward[:, 1], forward[:, 0])
+            lo, hi = self.cfg.commands.ranges.ang_vel_yaw
+            self.commands[:, 2] = torch.clamp(
+                self.cfg.commands.heading_stiffness * wrap_to_pi(self.commands[:, 3] - heading), lo, hi)
+        if self.cfg.domain_rand.push_robots and self.floating_base and self.common_step_counter % self.push_interval == 0:
+            self._push_robots()
+
+    def _resample_commands(self, mask: torch.Tensor) -> None:
+        r, n, dev = self.cfg.commands.ranges, self.num_envs, self.device
+        new = torch.empty(n, self.commands.shape[1], device=dev)
+        for col, (lo, hi) in enumerate([r.lin_vel_x, r.lin_vel_y, r.ang_vel_yaw, r.heading][: new.shape[1]]):
+            new[:, col].uniform_(lo, hi)
+        small = torch.norm(new[:, :2], dim=1) < self.cfg.commands.small_command_threshold
+        new[:, :2] *= (~small).unsqueeze(1)
+        self.commands[:] = torch.where(mask.unsqueeze(1), new, self.commands)
+
+    def _push_robots(self) -> None:
+        v = self.cfg.domain_rand.max_push_vel_xy
+        self.root_lin_vel_w[:, 0:2] = torch.empty(self.num_envs, 2, device=self.device).uniform_(-v, v)
+
+    def check_termination(self) -> None:
+        if len(self.termination_contact_indices):
+            forces = self.contact_forces[:, self.termination_contact_indices, :]
+            contact = torch.any(torch.norm(forces, dim=-1) > 1.0, dim=1)
+        else:
+            contact = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
+        self.time_out_buf[:] = self.episode_length_buf > self.max_episode_length
+        self.reset_buf[:] = contact | self.time_out_buf
+
+    def compute_reward(self) -> None:
+        self.rew_buf.zero_()
+        for name, fn in zip(self.reward_names, self.reward_functions):
+            rew = fn() * self.reward_scales[name]
+            self.rew_buf += rew
+            self.episode_sums[name] += rew
+        if self.cfg.rewards.only_positive_rewards:
+            self.rew_buf.clamp_(min=0.0)
+        if "termination" in self.reward_scales:
+            rew = self._reward_termination() * self.reward_scales["termination"]
+            self.rew_buf += rew
+            self.episode_sums["termination"] += rew
+
+    def reset_idx(self, mask: torch.Tensor) -> None:
+        """Reset the worlds where mask is True: joints, root state, commands, buffers, episode logs."""
+        if self.device.type == "cpu" and not bool(mask.any()):
+            self._update_logs(mask)
+            return
+        self.sim.reset(mask)
+        self._reset_dofs(mask)
+        self._reset_root_states(mask)
+        self._resample_commands(mask)
+        col = mask.unsqueeze(1)
+        self.actions.masked_fill_(col, 0.0)
+        self.last_actions.masked_fill_(col, 0.0)
+        self.last_dof_vel.masked_fill_(col, 0.0)
+        self.feet_air_time.masked_fill_(col, 0.0)
+        self.last_contacts.masked_fill_(col, False)
+        self._update_logs(mask)
+        self.episode_length_buf.masked_fill_(mask, 0)
+
+    def _update_logs(self, mask: torch.Tensor) -> None:
+        log = {}
+        for key, total in self.episode_sums.items():
+            self.last_episode_sums[key][:] = torch.where(mask, total, self.last_episode_sums[key])
+            total.masked_fill_(mask, 0.0)
+            log[f"Episode_Reward/{key}"] = self.last_episode_sums[key].mean() / self.max_episode_length_s
+        log["Episode/time_outs"] = self.time_out_buf.float().mean()
+        self.extras["log"] = log
+        self.extras["time_outs"] = self.time_out_buf
+
+    def _reset_dofs(self, mask: torch.Tensor) -> None:
+        s = self.cfg.init_state
+        n, dev = self.num_envs, self.device
+        pos = self.default_dof_pos * torch.empty(n, self.num_dof, device=dev).uniform_(*s.joint_pos_scale_range)
+        if s.joint_pos_noise:
+            pos += torch.empty_like(pos).uniform_(-s.joint_pos_noise, s.joint_pos_noise)
+        vel = torch.empty(n, self.num_dof, device=dev).uniform_(*s.joint_vel_range)
+        col = mask.unsqueeze(1)
+        self.dof_pos[:] = torch.where(col, pos, self.dof_pos)
+        self.dof_vel[:] = torch.where(col, vel, self.dof_vel)
+
+    def _reset_root_states(self, mask: torch.Tensor) -> None:
+        if not self.floating_base:
+            return
+        s, n, dev = self.cfg.init_state, self.num_envs, self.device
+        col = mask.unsqueeze(1)
+        pos = torch.tensor(s.pos, dtype=torch.float32, device=dev).expand(n, 3)
+        if s.random_orientation:
+            quat = random_quat(n, dev)
+        else:
+            quat = torch.tensor(s.rot, dtype=torch.float32, device=dev).expand(n, 4)
+            quat = quat / torch.norm(quat, dim=1, keepdim=True)
+        lo, hi = s.base_vel_range
+        lin = torch.tensor(s.lin_vel, device=dev) + torch.empty(n, 3, device=dev).uniform_(lo, hi)
+        ang = torch.tensor(s.ang_vel, device=dev) + torch.empty(n, 3, device=dev).uniform_(lo, hi)
+        self.root_pos[:] = torch.where(col, pos, self.root_pos)
+        self.root_quat[:] = torch.where(col, quat, self.root_quat)
+        self.root_lin_vel_w[:] = torch.where(col, lin, self.root_lin_vel_w)
+        self.root_ang_vel_b[:] = torch.where(col, ang, self.root_ang_vel_b)
+
+    def compute_observations(self) -> None:
+        clip = self.cfg.normalization.clip_observations
+        policy = torch.cat([fn() for fn in self.obs_terms["policy"]], dim=-1)
+        critic = torch.cat([fn() for fn in self.obs_terms["critic"]], dim=-1)
+        if self.add_noise:
+            policy = policy + (2.0 * torch.rand_like(policy) - 1.0) * self.noise_scale_vec
+        self.obs_dict = TensorDict(
+            {"policy": torch.clamp(policy, -clip, clip), "critic": torch.clamp(critic, -clip, clip)},
+            batch_size=[self.num_envs], device=self.device,
+        )
+
+    # ---------------------------------------------------------------------------------------------
+    # observation terms (scaled)
+    def _obs_base_lin_vel(self):
+        return self.base_lin_vel * self.cfg.normalization.obs_scales.lin_vel
+
+    def _obs_base_ang_vel(self):
+        return self.base_ang_vel * self.cfg.normalization.obs_scales.ang_vel
+
+    def _obs_projected_gravity(self):
+        return self.projected_gravity
+
+    def _obs_commands(self):
+        return self.commands[:, :3] * self.commands_scale
+
+    def _obs_dof_pos(self):
+        return (self.dof_pos - self.default_dof_pos) * self.cfg.normalization.obs_scales.dof_pos
+
+    def _obs_dof_vel(self):
+        return self.dof_vel * self.cfg.normalization.obs_scales.dof_vel
+
+    def _obs_actions(self):
+        return self.actions
+
+    def _obs_friction(self):
+        return self.friction_coeffs
+
+    def _obs_added_mass(self):
+        return self.added_mass
+
+    def _obs_base_height(self):
+        return self.root_pos[:, 2:3]
+
+    # ---------------------------------------------------------------------------------------------
+    # reward terms (unscaled; legged_gym's definitions)
+    def _reward_lin_vel_z(self):
+        return torch.square(self.base_lin_vel[:, 2])
+
+    def _reward_ang_vel_xy(self):
+        return torch.sum(torch.square(self.base_ang_vel[:, :2]), dim=1)
+
+    def _reward_orientation(self):
+        return torch.sum(torch.square(self.projected_gravity[:, :2]), dim=1)
+
+    def _reward_base_height(self):
+        return torch.square(self.root_pos[:, 2] - self.cfg.rewards.base_height_target)
+
+    def _reward_torques(self):
+        return torch.sum(torch.square(self.torques), dim=1)
+
+    def _reward_dof_vel(self):
+        return torch.sum(torch.square(self.dof_vel), dim=1)
+
+    def _reward_dof_acc(self):
+        return torch.sum(torch.square((self.last_dof_vel - self.dof_vel) / self.dt), dim=1)
+
+    def _reward_action_rate(self):
+        return torch.sum(torch.square(self.last_actions - self.actions), dim=1)
+
+    def _reward_collision(self):
+        forces = self.contact_forces[:, self.penalised_contact_indices, :]
+        return torch.sum((torch.norm(forces, dim=-1) > 0.1).float(), dim=1)
+
+    def _reward_termination(self):
+        return (self.reset_buf.bool() & ~self.time_out_buf).float()
+
+    def _reward_dof_pos_limits(self):
+        below = -(self.dof_pos - self.dof_pos_limits[:, 0]).clip(max=0.0)
+        above = (self.dof_pos - self.dof_pos_limits[:, 1]).clip(min=0.0)
+        return torch.sum(below + above, dim=1)
+
+    def _reward_dof_vel_limits(self):
+        excess = torch.abs(self.dof_vel) - self.dof_vel_limits * self.cfg.rewards.soft_dof_vel_limit
+        return torch.sum(excess.clip(min=0.0, max=1.0), dim=1)
+
+    def _reward_torque_limits(self):
+        excess = torch.abs(self.torques) - self.torque_limits * self.cfg.rewards.soft_torque_limit
+        return torch.sum(excess.clip(min=0.0), dim=1)
+
+    def _reward_tracking_lin_vel(self):
+        error = torch.sum(torch.square(self.commands[:, :2] - self.base_lin_vel[:, :2]), dim=1)
+        return torch.exp(-error / self.cfg.rewards.tracking_sigma)
+
+    def _reward_tracking_ang_vel(self):
+        error = torch.square(self.commands[:, 2] - self.base_ang_vel[:, 2])
+        return torch.exp(-error / self.cfg.rewards.tracking_sigma)
+
+    def _reward_feet_air_time(self):
+        # Reward steps of more than 0.5 s, paid once at touch-down. PhysX-era contact filtering:
+        # a foot counts as in contact if it was in contact now or in the previous step.
+        contact = self.contact_forces[:, self.feet_indices, 2] > 1.0
+        contact_filt = contact | self.last_contacts
+        self.last_contacts[:] = contact
+        first_contact = (self.feet_air_time > 0.0) & contact_filt
+        self.feet_air_time += self.dt
+        rew = torch.sum((self.feet_air_time - 0.5) * first_contact, dim=1)
+        rew *= torch.norm(self.commands[:, :2], dim=1) > 0.1  # no reward for standing commands
+        self.feet_air_time *= ~contact_filt
+        return rew
+
+    def _reward_stumble(self):
+        forces = self.contact_forces[:, self.feet_indices, :]
+        return torch.any(torch.norm(forces[:, :, :2], dim=2) > 5.0 * torch.abs(forces[:, :, 2]), dim=1).float()
+
+    def _reward_stand_still(self):
+        still = torch.norm(self.commands[:, :2], dim=1) < 0.1
+        return torch.sum(torch.abs(self.dof_pos - self.default_dof_pos), dim=1) * still
+
+    def _reward_feet_contact_forces(self):
+        forces = torch.norm(self.contact_forces[:, self.feet_indices, :], dim=-1)
+        return torch.sum((forces - self.cfg.rewards.max_contact_force).clip(min=0.0), dim=1)

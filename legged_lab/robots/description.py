@@ -1,0 +1,216 @@
+"""Robot descriptions: xacro -> URDF -> mujoco.MjSpec, plus what URDF cannot say.
+
+URDF holds the links, joints, inertias, limits and primitive collision shapes. In code we add the
+floating base, the floor, one torque motor per actuated joint (the PD law runs in our own kernel),
+lights, a tracking camera and the solver options. ``export_mjcf`` writes the result as MJCF so it
+opens in MuJoCo's own viewer (``python -m mujoco.viewer --mjcf=<file>``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import os
+import re
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+ROOT_DIR = Path(__file__).resolve().parents[2]
+RESOURCES_DIR = ROOT_DIR / "resources" / "robots"
+
+
+class RobotDescriptionError(RuntimeError):
+    """A robot file is missing or cannot be read. The message names the file and the fix."""
+
+
+@dataclasses.dataclass
+class JointInfo:
+    """Per actuated joint, in model order."""
+
+    names: list[str]
+    lower: np.ndarray  # position limits (rad); -inf/inf for continuous joints
+    upper: np.ndarray
+    velocity: np.ndarray  # velocity limits (rad/s)
+    effort: np.ndarray  # torque limits (N m)
+
+
+@dataclasses.dataclass
+class RobotModel:
+    spec: mujoco.MjSpec
+    model: mujoco.MjModel
+    joints: JointInfo
+    body_names: list[str]
+
+
+def resolve_path(path: str) -> Path:
+    """Expand ``{LEGGED_LAB_ROOT}`` and ``{LEGGED_LAB_ROBOTS}`` placeholders and ``~``."""
+    text = str(path).replace("{LEGGED_LAB_ROOT}", str(ROOT_DIR)).replace("{LEGGED_LAB_ROBOTS}", str(RESOURCES_DIR))
+    return Path(os.path.expanduser(text))
+
+
+def expand_to_urdf(path: str | Path, xacro_args: dict | None = None) -> str:
+    """Return URDF text: xacro files are expanded with the ``xacro`` package, URDF files are read."""
+    path = resolve_path(str(path))
+    if not path.is_file():
+        raise RobotDescriptionError(
+            f"robot file not found: {path} (set asset.file to an existing .urdf or .urdf.xacro file)"
+        )
+    if path.suffix == ".xacro":
+        import xacro
+
+        try:
+            doc = xacro.process_file(str(path), mappings={k: str(v) for k, v in (xacro_args or {}).items()})
+        except Exception as exc:  # xacro raises many types; all mean the same to a user
+            raise RobotDescriptionError(f"cannot expand xacro file {path}: {exc}") from exc
+        return doc.toprettyxml(indent="  ")
+    return path.read_text()
+
+
+def read_joint_info(urdf: str, source: str = "<urdf>") -> tuple[dict[str, tuple[float, float, float, float]], str]:
+    """Validate URDF text with yourdfpy and read limits of the movable joints.
+
+    Returns {joint name: (lower, upper, velocity, effort)} and the robot name.
+    """
+    import yourdfpy
+
+    try:
+        robot = yourdfpy.URDF.load(io.BytesIO(urdf.encode()), load_meshes=False, build_scene_graph=False)
+    except Exception as exc:
+        raise RobotDescriptionError(f"malformed URDF in {source}: {exc}") from exc
+    info = {}
+    for joint in robot.robot.joints:
+        if joint.type not in ("revolute", "continuous", "prismatic"):
+            continue
+        limit = joint.limit
+        lower = -np.inf if joint.type == "continuous" or limit is None or limit.lower is None else limit.lower
+        upper = np.inf if joint.type == "continuous" or limit is None or limit.upper is None else limit.upper
+        velocity = np.inf if limit is None or not limit.velocity else limit.velocity
+        effort = np.inf if limit is None or not limit.effort else limit.effort
+        info[joint.name] = (float(lower), float(upper), float(velocity), float(effort))
+    return info, robot.robot.name
+
+
+def _urdf_to_spec(urdf: str, source: str) -> mujoco.MjSpec:
+    # Keep every link as its own body (feet and bumpers must stay addressable) and keep visuals.
+    tag = '<mujoco><compiler fusestatic="false" discardvisual="false" balanceinertia="true"/></mujoco>'
+    urdf = re.sub(r"(<robot\b[^>]*>)", r"\1" + tag, urdf, count=1)
+    try:
+        return mujoco.MjSpec.from_string(urdf)
+    except Exception as exc:
+        raise RobotDescriptionError(f"MuJoCo cannot import the URDF from {source}: {exc}") from exc
+
+
+def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -> RobotModel:
+    """Build the compiled MuJoCo model of one world: robot, floor, motors, camera, options."""
+    urdf = expand_to_urdf(asset_cfg.file, getattr(asset_cfg, "xacro_args", None))
+    source = str(resolve_path(asset_cfg.file))
+    limits, robot_name = read_joint_info(urdf, source)
+    spec = _urdf_to_spec(urdf, source)
+    spec.modelname = asset_cfg.name or robot_name
+
+    world = spec.worldbody
+    root = world.first_body()
+    if root is None:
+        raise RobotDescriptionError(f"robot in {source} has no links")
+    if not asset_cfg.fix_base_link:
+        root.add_freejoint(name="root")
+
+    _configure_collisions(spec, asset_cfg.self_collisions)
+    _add_scene(spec, terrain_cfg)
+    _add_camera(spec, root, camera_distance)
+
+    # Actuated joints in model (tree) order, each driven by one torque motor; the PD law lives in
+    # the simulator's kernel, so the motor is an unclipped force source and we clip ourselves.
+    # Compile once to learn the model's joint order (spec.joints need not follow it).
+    try:
+        order = spec.compile()
+    except Exception as exc:
+        raise RobotDescriptionError(f"MuJoCo cannot compile the model of {source}: {exc}") from exc
+    movable = [order.joint(j).name for j in range(order.njnt) if order.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE]
+    joint_names, lower, upper, velocity, effort = [], [], [], [], []
+    for name in movable:
+        joint = spec.joint(name)
+        lo, hi, vel, eff = limits.get(name, (-np.inf, np.inf, np.inf, np.inf))
+        joint.armature = asset_cfg.armature
+        joint.damping = [asset_cfg.joint_damping, 0.0, 0.0]
+        joint.frictionloss = asset_cfg.joint_friction
+        joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        motor = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        motor.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        motor.gear[0] = 1.0
+        joint_names.append(name)
+        lower.append(lo)
+        upper.append(hi)
+        velocity.append(vel)
+        effort.append(eff)
+
+    opt = spec.option
+    opt.timestep = sim_cfg.dt
+    opt.gravity = list(sim_cfg.gravity)
+    opt.iterations = sim_cfg.iterations
+    opt.ls_iterations = sim_cfg.ls_iterations
+    opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL if sim_cfg.cone == "pyramidal" else mujoco.mjtCone.mjCONE_ELLIPTIC
+    opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 720
+
+    try:
+        model = spec.compile()
+    except Exception as exc:
+        raise RobotDescriptionError(f"MuJoCo cannot compile the model of {source}: {exc}") from exc
+    joints = JointInfo(
+        names=joint_names,
+        lower=np.array(lower, dtype=np.float64),
+        upper=np.array(upper, dtype=np.float64),
+        velocity=np.array(velocity, dtype=np.float64),
+        effort=np.array(effort, dtype=np.float64),
+    )
+    body_names = [model.body(i).name for i in range(model.nbody)]
+    return RobotModel(spec=spec, model=model, joints=joints, body_names=body_names)
+
+
+def _configure_collisions(spec: mujoco.MjSpec, self_collisions: bool) -> None:
+    """Robot collision geoms touch the floor; with self_collisions they also touch each other."""
+    for geom in spec.geoms:
+        if geom.contype == 0 and geom.conaffinity == 0:
+            continue  # visual geom
+        geom.contype = 1 | (2 if self_collisions else 0)
+        geom.conaffinity = 2 if self_collisions else 0
+        geom.condim = 3
+
+
+def _add_scene(spec: mujoco.MjSpec, terrain_cfg) -> None:
+    spec.add_texture(
+        name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+        rgb1=[0.2, 0.3, 0.4], rgb2=[0.1, 0.2, 0.3], width=512, height=512, mark=mujoco.mjtMark.mjMARK_EDGE,
+        markrgb=[0.8, 0.8, 0.8],
+    )
+    spec.add_texture(
+        name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+        rgb1=[0.4, 0.6, 0.8], rgb2=[0.0, 0.0, 0.0], width=512, height=512,
+    )
+    grid = spec.add_material(name="grid", texrepeat=[1, 1], texuniform=True, reflectance=0.1)
+    grid.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
+    spec.worldbody.add_geom(
+        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], material="grid",
+        friction=[terrain_cfg.static_friction, 0.005, 0.0001], contype=0, conaffinity=1, condim=3,
+    )
+    spec.worldbody.add_light(pos=[0, 0, 4], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+                              diffuse=[0.7, 0.7, 0.7])
+
+
+def _add_camera(spec: mujoco.MjSpec, root, distance: float) -> None:
+    # A camera that follows the robot from behind and to the side, used by play.py's videos.
+    root.add_camera(name="track", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
+                    pos=[-1.6 * distance, -2.2 * distance, 1.0 * distance],
+                    xyaxes=[0.81, -0.59, 0, 0.20, 0.28, 0.94])
+
+
+def export_mjcf(robot: RobotModel, path: str | Path) -> Path:
+    """Write the compiled scene as an MJCF file that MuJoCo's viewer opens."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(robot.spec.to_xml())
+    return path

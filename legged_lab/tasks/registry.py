@@ -1,0 +1,234 @@
+"""Task registry: a task name pairs an env class with an env config and a PPO config.
+
+Built-in tasks are registered by the modules of the top-level ``configs`` package; a user's own
+robot file registers its tasks the same way and is loaded with ``--config_file my_robot.py``.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import difflib
+import importlib
+import importlib.util
+import json
+import os
+import sys
+from datetime import datetime
+from pathlib import Path
+
+import torch
+
+from legged_lab.envs.base.legged_robot_config import LeggedRobotCfgPPO, train_cfg_to_rsl_rl
+from legged_lab.robots.description import ROOT_DIR
+from legged_lab.utils.config import apply_overrides, class_to_dict
+
+DEFAULT_LOG_ROOT = ROOT_DIR / "logs"
+
+
+class TaskError(LookupError):
+    """Unknown task, bad config file, or a run/checkpoint that cannot be found or loaded."""
+
+
+@dataclasses.dataclass
+class TaskSpec:
+    name: str
+    env_class: type
+    env_cfg: object
+    train_cfg: object
+
+
+_TASKS: dict[str, TaskSpec] = {}
+_ALIASES: dict[str, str] = {}
+_BUILTINS_LOADED = False
+
+
+def register(name: str, env_class: type, env_cfg, train_cfg, aliases: tuple[str, ...] = ()) -> None:
+    """Register a task. ``env_cfg``/``train_cfg`` may be config classes or instances."""
+    env_cfg = env_cfg() if isinstance(env_cfg, type) else env_cfg
+    train_cfg = train_cfg() if isinstance(train_cfg, type) else train_cfg
+    _TASKS[name] = TaskSpec(name, env_class, env_cfg, train_cfg)
+    for alias in aliases:
+        _ALIASES[alias] = name
+
+
+def _load_builtins() -> None:
+    global _BUILTINS_LOADED
+    if not _BUILTINS_LOADED:
+        _BUILTINS_LOADED = True
+        importlib.import_module("configs")
+
+
+def load_config_file(path: str | os.PathLike) -> None:
+    """Import a user's Python file that calls ``register(...)`` (a robot outside the package)."""
+    path = Path(path).expanduser().resolve()
+    if not path.is_file():
+        raise TaskError(f"config file not found: {path} (pass --config_file path/to/my_robot.py)")
+    spec = importlib.util.spec_from_file_location(f"legged_lab_user_{path.stem}", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    try:
+        spec.loader.exec_module(module)
+    except Exception as exc:
+        raise TaskError(f"config file {path} failed to import: {type(exc).__name__}: {exc}") from exc
+
+
+def task_names() -> list[str]:
+    _load_builtins()
+    return sorted(_TASKS)
+
+
+def resolve_name(name: str) -> str:
+    _load_builtins()
+    name = _ALIASES.get(name, name)
+    if name not in _TASKS:
+        names = sorted(_TASKS) + sorted(_ALIASES)
+        near = difflib.get_close_matches(name, names, n=1)
+        hint = f"did you mean '{near[0]}'? " if near else ""
+        raise TaskError(f"unknown task '{name}'; {hint}registered tasks: {', '.join(sorted(_TASKS))}")
+    return name
+
+
+def get_task(name: str) -> TaskSpec:
+    return _TASKS[resolve_name(name)]
+
+
+def get_cfgs(name: str):
+    """Fresh copies of a task's env and train configs (edits do not touch the registered ones)."""
+    spec = get_task(name)
+    return copy.deepcopy(spec.env_cfg), copy.deepcopy(spec.train_cfg)
+
+
+def default_device() -> str:
+    return "cuda:0" if torch.cuda.is_available() else "cpu"
+
+
+def update_cfgs_from_args(env_cfg, train_cfg, args) -> None:
+    """Apply the command-line flags (and ``--set key=value`` overrides) to both configs."""
+    device = getattr(args, "device", None) or default_device()
+    if getattr(args, "num_envs", None) is not None:
+        env_cfg.env.num_envs = args.num_envs
+    elif device == "cpu":
+        env_cfg.env.num_envs = env_cfg.env.num_envs_cpu
+    for flag in ("seed",):
+        if getattr(args, flag, None) is not None:
+            train_cfg.seed = getattr(args, flag)
+    runner = train_cfg.runner
+    for flag in ("max_iterations", "experiment_name", "run_name", "checkpoint"):
+        if getattr(args, flag, None) is not None:
+            setattr(runner, flag, getattr(args, flag))
+    if getattr(args, "load_run", None) is not None:
+        runner.load_run = str(args.load_run)
+    if getattr(args, "resume", False):
+        runner.resume = True
+    apply_overrides(env_cfg, train_cfg, getattr(args, "set", None) or [])
+
+
+def make_env(name: str, args=None, env_cfg=None):
+    """Create the task's environment. Returns (env, env_cfg)."""
+    spec = get_task(name)
+    if env_cfg is None:
+        env_cfg, train_cfg = get_cfgs(name)
+        if args is not None:
+            update_cfgs_from_args(env_cfg, train_cfg, args)
+    device = (getattr(args, "device", None) if args is not None else None) or default_device()
+    seed = getattr(args, "seed", None) if args is not None else None
+    set_seed(seed if seed is not None else spec.train_cfg.seed)
+    env = spec.env_class(cfg=env_cfg, device=device, headless=getattr(args, "headless", True))
+    return env, env_cfg
+
+
+def set_seed(seed: int) -> None:
+    import random
+
+    import numpy as np
+
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def experiment_dir(train_cfg, log_root: str | os.PathLike | None = None) -> Path:
+    return Path(log_root or DEFAULT_LOG_ROOT) / train_cfg.runner.experiment_name
+
+
+def get_load_path(root: Path, load_run: str = "-1", checkpoint: int = -1) -> Path:
+    """Path of a checkpoint: ``load_run`` -1 is the newest run folder, ``checkpoint`` -1 the newest model."""
+    if not root.is_dir():
+        raise TaskError(f"no runs in {root}: train first (scripts/train.py --task=...), or pass --log_root")
+    if str(load_run) == "-1":
+        runs = sorted(p for p in root.iterdir() if p.is_dir() and any(p.glob("model_*.pt")))
+        if not runs:
+            raise TaskError(f"no run with a checkpoint in {root}: train first, or pass --load_run")
+        run = runs[-1]
+    else:
+        run = Path(load_run) if Path(load_run).is_dir() else root / str(load_run)
+        if not run.is_dir():
+            available = sorted(p.name for p in root.iterdir() if p.is_dir())
+            raise TaskError(f"run '{load_run}' not found in {root}; available runs: {', '.join(available) or 'none'}")
+    models = sorted(run.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
+    if not models:
+        raise TaskError(f"run {run} has no model_*.pt checkpoint")
+    if int(checkpoint) == -1:
+        return models[-1]
+    path = run / f"model_{int(checkpoint)}.pt"
+    if not path.is_file():
+        raise TaskError(f"checkpoint {path.name} not in {run}; available: {', '.join(p.name for p in models)}")
+    return path
+
+
+def save_configs(log_dir: Path, task: str, env_cfg, train_cfg) -> None:
+    log_dir.mkdir(parents=True, exist_ok=True)
+    (log_dir / "env_cfg.json").write_text(json.dumps(class_to_dict(env_cfg), indent=2, default=str))
+    train = class_to_dict(train_cfg)
+    train["task"] = task
+    (log_dir / "train_cfg.json").write_text(json.dumps(train, indent=2, default=str))
+
+
+def make_alg_runner(env, name: str, args=None, train_cfg: LeggedRobotCfgPPO | None = None, log_root=None,
+                    write_logs: bool = True):
+    """Create rsl-rl's OnPolicyRunner for a task. Returns (runner, train_cfg, log_dir or None).
+
+    Runs are written to ``<log_root>/<experiment>/<date_time>_<run_name>/``. With ``resume`` the
+    newest (or named) checkpoint is loaded first; an incompatible one raises TaskError.
+    """
+    from rsl_rl.runners import OnPolicyRunner
+
+    if train_cfg is None:
+        env_cfg_unused, train_cfg = get_cfgs(name)
+        if args is not None:
+            update_cfgs_from_args(env_cfg_unused, train_cfg, args)
+    log_root = log_root or (getattr(args, "log_root", None) if args is not None else None)
+    root = experiment_dir(train_cfg, log_root)
+    resume_path = None
+    if train_cfg.runner.resume:
+        resume_path = get_load_path(root, train_cfg.runner.load_run, train_cfg.runner.checkpoint)
+    log_dir = None
+    if write_logs:
+        stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
+        run_name = train_cfg.runner.run_name
+        log_dir = root / (f"{stamp}_{run_name}" if run_name else stamp)
+        suffix = 1
+        while log_dir.exists():  # never write into an existing run
+            log_dir = log_dir.with_name(f"{log_dir.name.split('__')[0]}__{suffix}")
+            suffix += 1
+        save_configs(log_dir, resolve_name(name), env.cfg, train_cfg)
+    runner = OnPolicyRunner(env, train_cfg_to_rsl_rl(train_cfg), str(log_dir) if log_dir else None,
+                            device=str(env.device))
+    if resume_path is not None:
+        load_checkpoint(runner, resume_path)
+        print(f"resumed from {resume_path}")
+    return runner, train_cfg, log_dir
+
+
+def load_checkpoint(runner, path: Path) -> None:
+    try:
+        runner.load(str(path), map_location=str(runner.device))
+    except (RuntimeError, KeyError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise TaskError(
+            f"checkpoint {path} does not fit this task's networks ({first[:160]}); "
+            "load a run trained with the same task and observation/network config"
+        ) from exc
+    except Exception as exc:
+        raise TaskError(f"cannot read checkpoint {path}: {type(exc).__name__}: {exc}") from exc

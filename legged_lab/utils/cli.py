@@ -1,0 +1,61 @@
+"""Command-line flags shared by the scripts (legged_gym's names) and the one-line error exit."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable
+
+from legged_lab.robots.description import RobotDescriptionError
+from legged_lab.utils.config import ConfigError
+
+USER_ERRORS = (ConfigError, RobotDescriptionError, LookupError)
+
+
+def build_parser(description: str, default_task: str = "anymal_flat") -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=description)
+    p.add_argument("--task", default=default_task, help="registered task name (see --list_tasks)")
+    p.add_argument("--list_tasks", action="store_true", help="print the registered tasks and exit")
+    p.add_argument("--config_file", action="append", default=[],
+                   help="a Python file of your own that registers tasks (repeatable)")
+    p.add_argument("--resume", action="store_true", help="resume training from a checkpoint")
+    p.add_argument("--experiment_name", type=str, help="folder under logs/ (default: the task's)")
+    p.add_argument("--run_name", type=str, help="suffix of the run folder")
+    p.add_argument("--load_run", type=str, help="run folder to load; -1 = newest")
+    p.add_argument("--checkpoint", type=int, help="checkpoint number to load; -1 = newest")
+    p.add_argument("--headless", action="store_true", help="no viewer window (videos are always offscreen)")
+    p.add_argument("--num_envs", type=int, help="number of parallel worlds")
+    p.add_argument("--seed", type=int, help="random seed")
+    p.add_argument("--max_iterations", type=int, help="training iterations")
+    p.add_argument("--device", type=str, help="cpu, cuda or cuda:N (default: cuda when present)")
+    p.add_argument("--log_root", type=str, help="root folder of the runs (default: <repo>/logs)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override any config field by dotted path, e.g. --set rewards.scales.torques=-1e-4")
+    return p
+
+
+def parse_args(parser: argparse.ArgumentParser, argv=None) -> argparse.Namespace:
+    from legged_lab.tasks import registry
+
+    args = parser.parse_args(argv)
+    run_or_exit(lambda: [registry.load_config_file(f) for f in args.config_file])
+    if args.list_tasks:
+        print("\n".join(registry.task_names()))
+        sys.exit(0)
+    if args.device is not None and not (args.device == "cpu" or args.device.startswith("cuda")):
+        fail(f"unknown device '{args.device}'; use cpu, cuda or cuda:N")
+    return args
+
+
+def fail(message: str, code: int = 2) -> None:
+    print(f"error: {message}", file=sys.stderr)
+    sys.exit(code)
+
+
+def run_or_exit(fn: Callable):
+    """Run fn; a user error (bad task, key, file, checkpoint) becomes one line on stderr and exit 2."""
+    try:
+        return fn()
+    except USER_ERRORS as exc:
+        message = exc.args[0] if exc.args else str(exc)
+        fail(str(message))
