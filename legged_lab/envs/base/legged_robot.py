@@ -52,7 +52,7 @@ class LeggedRobot(VecEnv):
         self.num_envs = int(cfg.env.num_envs)
         self.dt = cfg.control.decimation * cfg.sim.dt
         self.max_episode_length_s = cfg.env.episode_length_s
-        self.max_episode_length = int(math.ceil(self.max_episode_length_s / self.dt))
+        self.max_episode_length = int(math.ceil(self.max_episode_length_s / self.dt - 1e-6))
         self.push_interval = int(math.ceil(cfg.domain_rand.push_interval_s / self.dt))
         self.resampling_interval = max(1, int(round(cfg.commands.resampling_time / self.dt)))
 
@@ -372,6 +372,26 @@ class LeggedRobot(VecEnv):
             {"policy": torch.clamp(policy, -clip, clip), "critic": torch.clamp(critic, -clip, clip)},
             batch_size=[self.num_envs], device=self.device,
         )
+
+    # ---------------------------------------------------------------------------------------------
+    # evaluation and plots
+    def task_metrics(self) -> dict[str, torch.Tensor]:
+        """Per-step, per-env quantities that evaluate.py averages over episodes."""
+        return {
+            "lin_vel_error": torch.norm(self.commands[:, :2] - self.base_lin_vel[:, :2], dim=1),
+            "yaw_rate_error": torch.abs(self.commands[:, 2] - self.base_ang_vel[:, 2]),
+        }
+
+    def play_traces(self, num_worlds: int = 1) -> dict[str, dict[str, torch.Tensor]]:
+        """Values of world 0 that play.py records every step and plots."""
+        return {
+            "base velocity x (m/s)": {"cmd": self.commands[0, 0], "measured": self.base_lin_vel[0, 0]},
+            "base velocity y (m/s)": {"cmd": self.commands[0, 1], "measured": self.base_lin_vel[0, 1]},
+            "yaw rate (rad/s)": {"cmd": self.commands[0, 2], "measured": self.base_ang_vel[0, 2]},
+            "base height (m)": {"measured": self.root_pos[0, 2]},
+            "joint positions (rad)": {n: self.dof_pos[0, i] for i, n in enumerate(self.dof_names)},
+            "joint torques (N m)": {n: self.torques[0, i] for i, n in enumerate(self.dof_names)},
+        }
 
     # ---------------------------------------------------------------------------------------------
     # observation terms (scaled)

@@ -1,0 +1,85 @@
+"""CubeBot: a 0.3 m cube with a velocity-controlled reaction wheel on each face.
+
+Rewarded for the height of its first corner bumper, it learns to stand on an edge and then on a
+corner. The base class does the control, resets and bookkeeping; this class changes the reset pose
+(uniformly random orientation, resting on the floor), the observation terms and the rewards.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from legged_lab.envs.base.legged_robot import LeggedRobot
+from legged_lab.utils.math import quat_rotate
+
+
+class CubeBot(LeggedRobot):
+    def _init_buffers(self) -> None:
+        super()._init_buffers()
+        names = self.robot.body_names
+        corners = sorted((n for n in names if n.startswith("corner_")), key=lambda n: int(n.split("_")[1]))
+        self.corner_indices = torch.tensor([names.index(n) for n in corners], dtype=torch.long, device=self.device)
+        self.first_corner = names.index(self.cfg.asset.reward_corner)
+        # Corner centres in the cube's frame (they are children of the root body), for the reset pose.
+        self.corner_offsets = torch.tensor(self.mj_model.body_pos[self.corner_indices.cpu().numpy()],
+                                           dtype=torch.float32, device=self.device)
+        self.bumper_radius = float(self.mj_model.geom_size[self.mj_model.body_geomadr[self.first_corner], 0])
+        self.max_wheel_speed = self.cfg.control.action_scale
+
+    def _reset_root_states(self, mask: torch.Tensor) -> None:
+        super()._reset_root_states(mask)
+        # Lift each reset cube so that its lowest bumper touches the floor.
+        quat = self.root_quat
+        lowest = quat_rotate(quat.unsqueeze(1).expand(-1, len(self.corner_offsets), 4),
+                             self.corner_offsets.unsqueeze(0).expand(self.num_envs, -1, 3))[..., 2].min(dim=1).values
+        z = -lowest + self.bumper_radius + self.cfg.init_state.drop_height
+        self.root_pos[:, 2] = torch.where(mask, z, self.root_pos[:, 2])
+
+    @property
+    def wheel_speed_normalized(self) -> torch.Tensor:
+        return self.dof_vel / self.max_wheel_speed
+
+    @property
+    def corner_height(self) -> torch.Tensor:
+        return self.body_pos[:, self.first_corner, 2]
+
+    # observation terms
+    def _obs_root_pos(self):
+        return self.root_pos * self.cfg.normalization.obs_scales.root_pos
+
+    def _obs_root_quat(self):
+        return self.root_quat
+
+    def _obs_root_lin_vel(self):
+        return self.root_lin_vel_w * self.cfg.normalization.obs_scales.lin_vel
+
+    def _obs_root_ang_vel(self):
+        return quat_rotate(self.root_quat, self.root_ang_vel_b) * self.cfg.normalization.obs_scales.ang_vel
+
+    def _obs_wheel_vel(self):
+        return self.wheel_speed_normalized
+
+    def _observation_noise(self) -> dict[str, float]:
+        return {}
+
+    # reward terms
+    def _reward_corner_height(self):
+        return self.corner_height
+
+    def _reward_wheel_speed(self):
+        return torch.mean(torch.square(self.wheel_speed_normalized), dim=1)
+
+    # evaluation and plots
+    def task_metrics(self) -> dict[str, torch.Tensor]:
+        """Per-step, per-env quantities that evaluate.py aggregates."""
+        return {"corner_height": self.corner_height, "wheel_speed_penalty": self._reward_wheel_speed()}
+
+    def play_traces(self, num_worlds: int = 3) -> dict[str, dict[str, torch.Tensor]]:
+        k = min(num_worlds, self.num_envs)
+        wheels = {f"env{w} {name.replace('_joint', '')}": self.dof_vel[w, i]
+                  for w in range(k) for i, name in enumerate(self.dof_names)}
+        return {
+            "wheel velocities (rad/s)": wheels,
+            "first corner height (m)": {f"env{w}": self.corner_height[w] for w in range(k)},
+        }
+

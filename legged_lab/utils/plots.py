@@ -1,0 +1,83 @@
+"""PNG plots of recorded state traces (play.py) and of training curves (tensorboard logs)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_traces(traces: dict[str, dict[str, np.ndarray]], dt: float, path: str | Path, title: str = "") -> Path:
+    """One subplot per panel; each panel maps a line label to a 1-D series sampled every dt."""
+    plt = _pyplot()
+    n = len(traces)
+    cols = 2 if n > 1 else 1
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(6.5 * cols, 2.8 * rows), squeeze=False)
+    for ax, (panel, lines) in zip(axes.flat, traces.items()):
+        for label, series in lines.items():
+            series = np.asarray(series)
+            style = "--" if label.startswith("cmd") else "-"
+            ax.plot(np.arange(len(series)) * dt, series, style, label=label, linewidth=1.2)
+        ax.set_title(panel)
+        ax.set_xlabel("time (s)")
+        ax.grid(alpha=0.3)
+        if len(lines) <= 12:
+            ax.legend(fontsize=7, ncol=2)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def read_scalars(run_dir: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """All scalar series of a run's tensorboard events: {tag: (steps, values)}."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(run_dir), size_guidance={"scalars": 0})
+    acc.Reload()
+    out = {}
+    for tag in acc.Tags().get("scalars", []):
+        events = acc.Scalars(tag)
+        out[tag] = (np.array([e.step for e in events]), np.array([e.value for e in events]))
+    return out
+
+
+def plot_training(runs: dict[str, str | Path], tags: list[str], path: str | Path, title: str = "") -> Path:
+    """Training curves of one or more runs (label -> run folder), one subplot per tag."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(tags), figsize=(5.0 * len(tags), 3.4), squeeze=False)
+    for label, run in runs.items():
+        scalars = read_scalars(run)
+        for ax, tag in zip(axes.flat, tags):
+            if tag in scalars:
+                steps, values = scalars[tag]
+                ax.plot(steps, values, label=label)
+    for ax, tag in zip(axes.flat, tags):
+        ax.set_title(tag)
+        ax.set_xlabel("iteration")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

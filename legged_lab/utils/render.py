@@ -1,0 +1,51 @@
+"""Offscreen videos with MuJoCo's renderer.
+
+MUJOCO_GL must be chosen before mujoco is first imported: scripts call ``select_gl_backend()``
+at the top. EGL serves both cases: NVIDIA's EGL on a GPU machine, Mesa's software EGL on a CPU one
+(set MUJOCO_GL=osmesa yourself to use OSMesa instead).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+
+def select_gl_backend() -> None:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+class VideoRecorder:
+    """Renders world 0 of a Simulator from a named camera and writes an mp4."""
+
+    def __init__(self, sim, width: int = 640, height: int = 360, camera: str = "track", world: int = 0) -> None:
+        import mujoco
+
+        self._mujoco = mujoco
+        self.sim, self.world, self.camera = sim, world, camera
+        self.renderer = mujoco.Renderer(sim.mj_model, height=height, width=width)
+        self.frames = []
+
+    def capture(self) -> None:
+        mjd = self.sim.get_mjdata(self.world)
+        self.renderer.update_scene(mjd, camera=self.camera)
+        self.frames.append(self.renderer.render().copy())
+
+    def save(self, path: str | Path, fps: float) -> Path:
+        import imageio.v2 as imageio
+
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        imageio.mimsave(path, self.frames, fps=fps, macro_block_size=1)
+        return path
+
+    def save_frame(self, path: str | Path, index: int = -1) -> Path:
+        import imageio.v2 as imageio
+
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        imageio.imwrite(path, self.frames[index])
+        return path
+
+    def close(self) -> None:
+        self.renderer.close()
