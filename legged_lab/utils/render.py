@@ -32,11 +32,21 @@ class VideoRecorder:
         self.frames.append(self.renderer.render().copy())
 
     def save(self, path: str | Path, fps: float) -> Path:
-        import imageio.v2 as imageio
-
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        imageio.mimsave(path, self.frames, fps=fps, macro_block_size=1)
+        try:
+            import imageio.v2 as imageio
+
+            imageio.mimsave(path, self.frames, fps=fps, macro_block_size=1)
+        except (ImportError, RuntimeError, ValueError):
+            # No ffmpeg plugin (imageio-ffmpeg) here: OpenCV's writer, where it is installed, also makes mp4.
+            import cv2
+
+            h, w = self.frames[0].shape[:2]
+            writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
+            for frame in self.frames:
+                writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+            writer.release()
         return path
 
     def save_frame(self, path: str | Path, index: int = -1) -> Path:

@@ -163,6 +163,7 @@ class LeggedRobot(VecEnv):
         self.reward_names = [k for k in self.reward_scales if k != "termination"]
         self.reward_functions = [getattr(self, f"_reward_{k}") for k in self.reward_names]
         self.episode_sums = {k: torch.zeros(self.num_envs, device=self.device) for k in self.reward_scales}
+        self.step_rewards = {k: torch.zeros(self.num_envs, device=self.device) for k in self.reward_scales}
         # Sums of each env's last finished episode: logging them needs no knowledge of which envs reset.
         self.last_episode_sums = {k: torch.zeros(self.num_envs, device=self.device) for k in self.reward_scales}
 
@@ -297,12 +298,14 @@ class LeggedRobot(VecEnv):
             rew = fn() * self.reward_scales[name]
             self.rew_buf += rew
             self.episode_sums[name] += rew
+            self.step_rewards[name] = rew
         if self.cfg.rewards.only_positive_rewards:
             self.rew_buf.clamp_(min=0.0)
         if "termination" in self.reward_scales:
             rew = self._reward_termination() * self.reward_scales["termination"]
             self.rew_buf += rew
             self.episode_sums["termination"] += rew
+            self.step_rewards["termination"] = rew
 
     def reset_idx(self, mask: torch.Tensor) -> None:
         """Reset the worlds where mask is True: joints, root state, commands, buffers, episode logs."""
@@ -381,6 +384,10 @@ class LeggedRobot(VecEnv):
             "lin_vel_error": torch.norm(self.commands[:, :2] - self.base_lin_vel[:, :2], dim=1),
             "yaw_rate_error": torch.abs(self.commands[:, 2] - self.base_ang_vel[:, 2]),
         }
+
+    def episode_summary(self, episode: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        """Task-level per-episode results derived from evaluate.py's per-episode metrics."""
+        return {}
 
     def play_traces(self, num_worlds: int = 1) -> dict[str, dict[str, torch.Tensor]]:
         """Values of world 0 that play.py records every step and plots."""

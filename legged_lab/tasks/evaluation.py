@@ -1,0 +1,83 @@
+"""Evaluation of a policy over many episodes: per-term reward sums and task metrics."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import torch
+
+
+def evaluate_policy(env, policy, episodes: int) -> dict[str, torch.Tensor]:
+    """Run ``policy`` for ``episodes`` episodes spread over the env's worlds.
+
+    Every round resets all worlds and runs one full episode length; a world's first episode of the
+    round is counted (a world that terminates early contributes its shorter episode). Returns, per
+    episode: ``reward/<term>`` (sum of the scaled term), ``reward/total``, ``<metric>/sum`` and
+    ``<metric>/second_half_mean`` for each of the env's task metrics, and the env's summary.
+    """
+    rounds = math.ceil(episodes / env.num_envs)
+    per_episode: dict[str, list[torch.Tensor]] = {}
+    steps = env.max_episode_length
+    with torch.inference_mode():
+        for _ in range(rounds):
+            obs, _ = env.reset()
+            env.episode_length_buf.zero_()
+            active = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
+            sums: dict[str, torch.Tensor] = {}
+            half_counts = torch.zeros(env.num_envs, device=env.device)
+            for t in range(steps):
+                obs, rewards, dones, _ = env.step(policy(obs))
+                w = active.float()
+                _add(sums, "reward/total", rewards * w)
+                for name, rew in env.step_rewards.items():
+                    _add(sums, f"reward/{name}", rew * w)
+                second_half = w * float(t >= steps // 2)
+                half_counts += second_half
+                for name, value in env.task_metrics().items():
+                    _add(sums, f"{name}/sum", value * w)
+                    _add(sums, f"{name}/second_half_mean", value * second_half)
+                active &= ~dones.bool()
+            for key, value in sums.items():
+                if key.endswith("/second_half_mean"):
+                    value = value / half_counts.clamp(min=1.0)
+                per_episode.setdefault(key, []).append(value)
+    out = {k: torch.cat(v)[:episodes] for k, v in per_episode.items()}
+    out.update({k: v[:episodes] for k, v in env.episode_summary(out).items()})
+    return out
+
+
+def _add(sums: dict, key: str, value: torch.Tensor) -> None:
+    if key in sums:
+        sums[key] += value
+    else:
+        sums[key] = value.clone().float()
+
+
+def summarize(per_episode: dict[str, torch.Tensor]) -> list[dict]:
+    rows = []
+    for key, values in per_episode.items():
+        v = values.double()
+        rows.append({"quantity": key, "mean": float(v.mean()), "std": float(v.std(unbiased=False)),
+                     "episodes": int(v.numel())})
+    return rows
+
+
+def format_table(rows: list[dict]) -> str:
+    width = max(len(r["quantity"]) for r in rows) + 2
+    lines = [f"{'quantity':<{width}}{'mean':>12}{'std':>12}{'episodes':>10}"]
+    lines += [f"{r['quantity']:<{width}}{r['mean']:>12.4f}{r['std']:>12.4f}{r['episodes']:>10d}" for r in rows]
+    return "\n".join(lines)
+
+
+def write_results(rows: list[dict], path_stem: Path, meta: dict) -> tuple[Path, Path]:
+    path_stem.parent.mkdir(parents=True, exist_ok=True)
+    csv_path, json_path = path_stem.with_suffix(".csv"), path_stem.with_suffix(".json")
+    with csv_path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=["quantity", "mean", "std", "episodes"])
+        writer.writeheader()
+        writer.writerows(rows)
+    json_path.write_text(json.dumps({**meta, "results": rows}, indent=2))
+    return csv_path, json_path

@@ -1,0 +1,68 @@
+"""The CubeBot write-up's penalty-multiplier study: train, evaluate and compare four policies.
+
+    python scripts/cubebot_study.py                        # train the four presets, then evaluate
+    python scripts/cubebot_study.py --skip_training        # evaluate the newest run of each preset
+
+Each multiplier m in 0, 0.1, 0.5, 1.0 is the task ``cubebot_penalty_<m>`` (configs/cubebot.py).
+Prints multiplier vs average accumulated wheel-speed penalty (sum over an episode of the
+unscaled penalty, as in the write-up) vs corner height, and writes cubebot_study.csv / .md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+from configs.cubebot import PENALTY_MULTIPLIERS
+
+SCRIPTS = Path(__file__).resolve().parent
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--skip_training", action="store_true")
+    p.add_argument("--max_iterations", type=int)
+    p.add_argument("--num_envs", type=int)
+    p.add_argument("--episodes", type=int, default=1000)
+    p.add_argument("--device")
+    p.add_argument("--log_root")
+    p.add_argument("--output", default="cubebot_study", help="path stem of the CSV and Markdown table")
+    args = p.parse_args()
+    common = [f"--{k}={v}" for k, v in (("device", args.device), ("log_root", args.log_root)) if v]
+    rows = []
+    for m in PENALTY_MULTIPLIERS:
+        task = f"--task=cubebot_penalty_{m:g}"
+        if not args.skip_training:
+            train = [sys.executable, str(SCRIPTS / "train.py"), task, "--headless", *common]
+            train += [f"--max_iterations={args.max_iterations}"] if args.max_iterations else []
+            train += [f"--num_envs={args.num_envs}"] if args.num_envs else []
+            subprocess.run(train, check=True)
+        evaluate = [sys.executable, str(SCRIPTS / "evaluate.py"), task, f"--episodes={args.episodes}", *common]
+        result = subprocess.run(evaluate, check=True, capture_output=True, text=True)
+        values = {}
+        for line in result.stdout.splitlines():
+            parts = line.split()
+            if len(parts) == 4 and parts[0] in ("wheel_speed_penalty/sum", "corner_height/second_half_mean",
+                                                "standing_on_corner"):
+                values[parts[0]] = float(parts[1])
+        rows.append({"multiplier": m, "average_accumulated_penalty": values["wheel_speed_penalty/sum"],
+                     "corner_height_second_half": values["corner_height/second_half_mean"],
+                     "standing_on_corner": values["standing_on_corner"]})
+    header = "| penalty multiplier | average accumulated penalty | corner height, 2nd half (m) | on a corner |"
+    lines = [header, "|---|---|---|---|"]
+    lines += [f"| {r['multiplier']:g} | {r['average_accumulated_penalty']:.2f} | "
+              f"{r['corner_height_second_half']:.3f} | {r['standing_on_corner']:.0%} |" for r in rows]
+    stem = Path(args.output)
+    with stem.with_suffix(".csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    stem.with_suffix(".md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

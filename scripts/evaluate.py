@@ -1,0 +1,44 @@
+"""Evaluate a trained policy over many episodes (deterministic actions).
+
+    python scripts/evaluate.py --task=cubebot --load_run <run> --episodes 1000
+
+Prints per-term episode reward sums and the task's metrics (mean, std) and writes them as
+evaluation_<checkpoint>.csv / .json into the run's folder.
+"""
+
+from __future__ import annotations
+
+from legged_lab.tasks.evaluation import evaluate_policy, format_table, summarize, write_results
+from legged_lab.tasks.inference import load_trained
+from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
+
+
+def prepare_eval_cfg(env_cfg, num_envs: int) -> None:
+    env_cfg.env.num_envs = num_envs
+    env_cfg.noise.add_noise = False
+    env_cfg.domain_rand.push_robots = False
+
+
+def evaluate(args) -> list[dict]:
+    num_envs = args.num_envs or min(args.episodes, 1000)
+    trained = load_trained(args, prepare_env_cfg=lambda cfg: prepare_eval_cfg(cfg, num_envs))
+    per_episode = evaluate_policy(trained.env, trained.policy, args.episodes)
+    rows = summarize(per_episode)
+    it = trained.checkpoint.stem.split("_")[1]
+    meta = {"task": args.task, "checkpoint": str(trained.checkpoint), "episodes": args.episodes,
+            "num_envs": num_envs}
+    csv_path, json_path = write_results(rows, trained.run_dir / f"evaluation_{it}", meta)
+    print(format_table(rows))
+    print(f"wrote {csv_path} and {json_path}")
+    return rows
+
+
+def main(argv=None) -> None:
+    parser = build_parser("Evaluate a trained policy.")
+    parser.add_argument("--episodes", type=int, default=1000, help="episodes to run (spread over the envs)")
+    args = parse_args(parser, argv)
+    run_or_exit(lambda: evaluate(args))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,61 @@
+"""Plot training curves from tensorboard logs and print a short summary of each run.
+
+    python scripts/plot_training.py logs/flat_anymal_c/<run> --tags Episode_Reward/tracking_lin_vel Train/mean_reward
+    python scripts/plot_training.py m0=logs/cubebot_penalty_0/<run> m1=logs/cubebot_penalty_1/<run> -o curves.png
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from legged_lab.utils.plots import plot_training, read_scalars
+
+DEFAULT_TAGS = ["Train/mean_reward", "Episode_Reward/tracking_lin_vel", "Perf/total_fps"]
+
+
+def summarize_run(run_dir: Path, tags: list[str]) -> dict:
+    scalars = read_scalars(run_dir)
+    out = {"run": str(run_dir)}
+    if "Perf/total_fps" in scalars:
+        steps, fps = scalars["Perf/total_fps"]
+        out["iterations"] = int(steps.max()) + 1
+        out["mean_steps_per_s"] = float(np.mean(fps))
+    if "Perf/collection_time" in scalars and "Perf/learning_time" in scalars:
+        total = scalars["Perf/collection_time"][1].sum() + scalars["Perf/learning_time"][1].sum()
+        out["train_seconds"] = float(total)
+        out["iterations_per_s"] = out.get("iterations", 0) / float(total) if total else 0.0
+    for tag in tags:
+        if tag in scalars:
+            out[f"{tag} (last)"] = float(scalars[tag][1][-1])
+            out[f"{tag} (max)"] = float(scalars[tag][1].max())
+    return out
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("runs", nargs="+", help="run folders, optionally as label=folder")
+    p.add_argument("--tags", nargs="+", default=DEFAULT_TAGS)
+    p.add_argument("-o", "--output", help="PNG path (default: <first run>/plots/training.png)")
+    args = p.parse_args()
+    runs = {}
+    for item in args.runs:
+        label, _, folder = item.rpartition("=")
+        folder = Path(folder)
+        if not folder.is_dir():
+            raise SystemExit(f"error: run folder not found: {folder}")
+        runs[label or folder.name] = folder
+    output = Path(args.output) if args.output else next(iter(runs.values())) / "plots" / "training.png"
+    plot_training(runs, args.tags, output)
+    for label, folder in runs.items():
+        summary = summarize_run(folder, args.tags)
+        print(f"[{label}]")
+        for key, value in summary.items():
+            print(f"  {key}: {value:.4g}" if isinstance(value, float) else f"  {key}: {value}")
+    print(f"plot: {output}")
+
+
+if __name__ == "__main__":
+    main()

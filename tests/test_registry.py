@@ -1,0 +1,153 @@
+"""Task registry: names, aliases, fresh configs, checkpoint lookup, and errors at env construction."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from legged_lab.envs.base.legged_robot import LeggedRobot
+from legged_lab.robots.description import RobotDescriptionError
+from legged_lab.tasks import registry
+from legged_lab.tasks.registry import TaskError, get_load_path
+from legged_lab.utils.config import ConfigError
+
+# ------------------------------------------------------------------------------------------------
+# names
+def test_unknown_task_lists_registered_tasks():
+    with pytest.raises(TaskError) as info:
+        registry.get_task("no_such_robot_task")
+    message = str(info.value)
+    assert "no_such_robot_task" in message
+    assert "anymal_flat" in message
+    assert isinstance(info.value, LookupError)
+
+
+def test_unknown_task_suggests_near_name():
+    with pytest.raises(TaskError, match="did you mean 'anymal_flat'"):
+        registry.resolve_name("anymal_flatt")
+
+
+def test_alias_resolves():
+    assert registry.resolve_name("anymal_c_flat") == "anymal_flat"
+    assert registry.get_task("anymal_c_flat").name == "anymal_flat"
+    assert registry.get_task("anymal_c_flat") is registry.get_task("anymal_flat")
+    assert "anymal_flat" in registry.task_names()
+    assert "anymal_c_flat" not in registry.task_names()  # aliases are not tasks
+
+
+def test_get_cfgs_returns_fresh_copies():
+    env1, train1 = registry.get_cfgs("anymal_flat")
+    env1.rewards.scales.torques = 123.0
+    env1.init_state.pos.append(9.0)
+    env1.control.stiffness["HAA"] = 1.0
+    train1.algorithm.learning_rate = 9.0
+    train1.actor.hidden_dims[0] = 1
+    env2, train2 = registry.get_cfgs("anymal_c_flat")
+    assert env2 is not env1 and train2 is not train1
+    assert env2.rewards.scales.torques == -0.000025
+    assert env2.init_state.pos == [0.0, 0.0, 0.6]
+    assert env2.control.stiffness["HAA"] == 80.0
+    assert train2.algorithm.learning_rate == 1.0e-3
+    assert train2.actor.hidden_dims == [128, 64, 32]
+    spec = registry.get_task("anymal_flat")
+    assert spec.env_cfg.rewards.scales.torques == -0.000025
+
+
+# ------------------------------------------------------------------------------------------------
+# checkpoints
+def _run(root: Path, name: str, models=()) -> Path:
+    run = root / name
+    run.mkdir(parents=True)
+    for n in models:
+        (run / f"model_{n}.pt").write_bytes(b"")
+    return run
+
+
+def test_load_path_missing_root(tmp_path):
+    with pytest.raises(TaskError, match="no runs in"):
+        get_load_path(tmp_path / "does_not_exist")
+
+
+def test_load_path_no_checkpoints(tmp_path):
+    _run(tmp_path, "2024-01-01_00-00-00")
+    (tmp_path / "2024-01-01_00-00-00" / "events.out").write_text("")
+    with pytest.raises(TaskError, match="no run with a checkpoint"):
+        get_load_path(tmp_path)
+    # A named run without checkpoints.
+    with pytest.raises(TaskError, match="no model_"):
+        get_load_path(tmp_path, "2024-01-01_00-00-00")
+
+
+def test_load_path_unknown_run_lists_available(tmp_path):
+    _run(tmp_path, "2024-01-01_00-00-00_alpha", [1])
+    _run(tmp_path, "2024-02-01_00-00-00_beta", [1])
+    with pytest.raises(TaskError) as info:
+        get_load_path(tmp_path, "gamma")
+    message = str(info.value)
+    assert "gamma" in message
+    assert "2024-01-01_00-00-00_alpha" in message
+    assert "2024-02-01_00-00-00_beta" in message
+
+
+def test_load_path_missing_checkpoint_number(tmp_path):
+    _run(tmp_path, "run_a", [50, 100])
+    with pytest.raises(TaskError) as info:
+        get_load_path(tmp_path, "run_a", 75)
+    message = str(info.value)
+    assert "model_75.pt" in message
+    assert "model_50.pt" in message and "model_100.pt" in message
+
+
+def test_load_path_picks_newest(tmp_path):
+    _run(tmp_path, "2024-01-01_00-00-00", [500])
+    newest = _run(tmp_path, "2024-02-01_00-00-00", [2, 9, 10])
+    _run(tmp_path, "2024-03-01_00-00-00")  # newer but without checkpoints: skipped
+    # model_10 beats model_9 numerically (a string sort would pick model_9).
+    assert get_load_path(tmp_path) == newest / "model_10.pt"
+    assert get_load_path(tmp_path, "-1", -1) == newest / "model_10.pt"
+    assert get_load_path(tmp_path, -1, 9) == newest / "model_9.pt"
+    assert get_load_path(tmp_path, "2024-01-01_00-00-00") == tmp_path / "2024-01-01_00-00-00" / "model_500.pt"
+    # A run may also be given as a path.
+    assert get_load_path(tmp_path, str(newest), 2) == newest / "model_2.pt"
+
+
+# ------------------------------------------------------------------------------------------------
+# errors at env construction
+def test_unknown_reward_term_raises_config_error(make_anymal_cfg):
+    cfg = make_anymal_cfg(1)
+    cfg.rewards.scales.feet_slipage = -1.0
+    with pytest.raises(ConfigError) as info:
+        LeggedRobot(cfg, device="cpu")
+    message = str(info.value)
+    assert "feet_slipage" in message
+    assert "feet_air_time" in message  # lists the known terms
+
+
+def test_missing_robot_file(tmp_path, make_anymal_cfg):
+    cfg = make_anymal_cfg(1)
+    missing = tmp_path / "nowhere" / "robot.urdf"
+    cfg.asset.file = str(missing)
+    with pytest.raises(RobotDescriptionError) as info:
+        LeggedRobot(cfg, device="cpu")
+    assert str(missing) in str(info.value)
+
+
+@pytest.mark.parametrize("name, text", [
+    ("unclosed.urdf", '<robot name="broken"><link name="base">'),
+    ("empty.urdf", ""),
+    ("dangling_joint.urdf",
+     '<robot name="r"><link name="base"/><joint name="j" type="revolute"><parent link="base"/>'
+     '<child link="nope"/><axis xyz="0 1 0"/><limit effort="1" velocity="1" lower="-1" upper="1"/>'
+     "</joint></robot>"),
+    ("bad.urdf.xacro",
+     '<robot name="r" xmlns:xacro="http://www.ros.org/wiki/xacro"><link name="${undefined_prop}"/></robot>'),
+])
+def test_malformed_robot_file(tmp_path, make_anymal_cfg, name, text):
+    path = tmp_path / name
+    path.write_text(text)
+    cfg = make_anymal_cfg(1)
+    cfg.asset.file = str(path)
+    with pytest.raises(RobotDescriptionError) as info:
+        LeggedRobot(cfg, device="cpu")
+    assert str(path) in str(info.value)
