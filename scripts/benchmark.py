@@ -80,8 +80,11 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
     env.reset()
     actions = torch.empty(env.num_envs, env.num_actions, device=dev)
 
+    diverged = torch.zeros((), device=dev)
+
     def random_step():
         env.step(actions.uniform_(-1.0, 1.0))
+        diverged.add_(env.diverged.sum())
 
     random_step()
     env_sps = env.num_envs * steps / _timed(random_step, steps, dev)
@@ -93,6 +96,7 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
     def policy_step():
         with torch.inference_mode():
             state["obs"], _, _, _ = env.step(runner.alg.act(state["obs"]))
+        diverged.add_(env.diverged.sum())
 
     policy_step()
     rollout_sps = env.num_envs * steps / _timed(policy_step, steps, dev)
@@ -111,6 +115,7 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
         "rollout_steps_per_s": rollout_sps, "train_steps_per_s": train_sps,
         "train_iteration_s": train_time / iterations, "env_memory_bytes_per_world": env_bytes / num_envs,
         "setup_s": setup_s, "nconmax": env.sim.nconmax, "njmax": env.sim.njmax,
+        "diverged_world_steps": float(diverged), "overflowed_worlds": int(env.sim.overflowed_worlds()),
     }
     del runner, env
     if dev.type == "cuda":
@@ -156,13 +161,13 @@ def main() -> None:
             print(f"benchmarking {task} with {n} envs on {card} ...", flush=True)
             results.append(benchmark_one(task, n, device, args.steps, args.iterations))
     header = (f"{'task':<14}{'envs':>7}{'physics/s':>12}{'ceiling/s':>12}{'env step/s':>12}{'ratio':>7}"
-              f"{'rollout/s':>12}{'train/s':>12}{'MB/world':>10}")
+              f"{'rollout/s':>12}{'train/s':>12}{'MB/world':>10}{'diverged':>9}")
     lines = [header]
     for r in results:
         lines.append(f"{r['task']:<14}{r['num_envs']:>7}{r['physics_steps_per_s']:>12.3g}"
                      f"{r['ceiling_env_steps_per_s']:>12.3g}{r['env_steps_per_s']:>12.3g}{r['env_to_ceiling']:>7.2f}"
                      f"{r['rollout_steps_per_s']:>12.3g}{r['train_steps_per_s']:>12.3g}"
-                     f"{r['env_memory_bytes_per_world'] / 2**20:>10.3f}")
+                     f"{r['env_memory_bytes_per_world'] / 2**20:>10.3f}{r['diverged_world_steps']:>9.0f}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")

@@ -15,17 +15,6 @@ from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.tasks import registry
 from legged_lab.utils.config import set_by_path
 
-# Joint order of the ANYmal model (tree order: LF, RF, LH, RH legs; HAA, HFE, KFE per leg).
-ANYMAL_JOINTS = [
-    "LF_HAA", "LF_HFE", "LF_KFE", "RF_HAA", "RF_HFE", "RF_KFE",
-    "LH_HAA", "LH_HFE", "LH_KFE", "RH_HAA", "RH_HFE", "RH_KFE",
-]
-# configs/anymal_c.py's default_joint_angles in that order.
-ANYMAL_DEFAULT_POSE = [0.0, 0.4, -0.8, 0.0, 0.4, -0.8, 0.0, -0.4, 0.8, 0.0, -0.4, 0.8]
-# Sum of the URDF link masses: base 26.37317 + 4 legs x (hip 2.781 + thigh 3.071 + shank 0.33842 + foot 0.25).
-ANYMAL_TOTAL_MASS = 52.13485
-
-
 def anymal_cfg(num_envs: int = 4, **overrides):
     """The anymal_flat env config without randomization or noise.
 

@@ -159,7 +159,9 @@ def test_list_and_str_fields(cfgs):
     apply_overrides(env_cfg, train_cfg, ["asset.foot_name=TOE"])
     assert env_cfg.asset.foot_name == "TOE"
     with pytest.raises(ConfigError):
-        apply_overrides(env_cfg, train_cfg, ["asset.foot_name=5"])
+        apply_overrides(env_cfg, train_cfg, ["asset.foot_name=[1, 2]"])
+    apply_overrides(env_cfg, train_cfg, ["train.runner.load_run=-1"])  # a run name written as a number
+    assert train_cfg.runner.load_run == "-1"
     # dict entries are addressable by key
     apply_overrides(env_cfg, train_cfg, ["control.stiffness.HAA=60.0"])
     assert env_cfg.control.stiffness == {"HAA": 60.0, "HFE": 80.0, "KFE": 80.0}
@@ -202,10 +204,6 @@ def test_prefixes(cfgs):
         apply_overrides(env_cfg, train_cfg, ["env.algorithm.learning_rate=1.0"])  # not in the env cfg
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "library bug: the 'env.' prefix is stripped before lookup, so the env config's own 'env' section "
-    "(env.num_envs, env.episode_length_s) cannot be reached with its natural path; the error even says "
-    "\"did you mean env.num_envs?\". Only env.env.num_envs works."))
 def test_env_section_reachable_by_its_own_path(cfgs):
     env_cfg, train_cfg = cfgs
     apply_overrides(env_cfg, train_cfg, ["env.num_envs=16"])

@@ -13,6 +13,7 @@ import importlib
 import importlib.util
 import json
 import os
+import re
 import sys
 from datetime import datetime
 from pathlib import Path
@@ -166,7 +167,8 @@ def get_load_path(root: Path, load_run: str = "-1", checkpoint: int = -1) -> Pat
         if not run.is_dir():
             available = sorted(p.name for p in root.iterdir() if p.is_dir())
             raise TaskError(f"run '{load_run}' not found in {root}; available runs: {', '.join(available) or 'none'}")
-    models = sorted(run.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
+    models = sorted((p for p in run.glob("model_*.pt") if re.fullmatch(r"model_\d+\.pt", p.name)),
+                    key=lambda p: int(p.stem.split("_")[1]))
     if not models:
         raise TaskError(f"run {run} has no model_*.pt checkpoint")
     if int(checkpoint) == -1:

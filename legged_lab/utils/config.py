@@ -127,6 +127,8 @@ def _check_type(path: str, current: Any, value: Any) -> Any:
     elif isinstance(current, str):
         if isinstance(value, str):
             return value
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return str(value)  # a run name or number written without quotes
     elif isinstance(current, (list, tuple)):
         if isinstance(value, (list, tuple)):
             return type(current)(value)
@@ -185,10 +187,11 @@ def apply_overrides(env_cfg: Any, train_cfg: Any, overrides: list[str]) -> None:
             raise ConfigError(f"override '{item}' must look like key=value, e.g. rewards.scales.torques=-1e-4")
         key, text = item.split("=", 1)
         key, value = key.strip(), parse_value(text.strip())
-        if key.startswith("env."):
-            set_by_path(env_cfg, key[4:], value)
-        elif key.startswith("train."):
+        # "env." and "train." pick a config, except where the env config's own "env" section is meant.
+        if key.startswith("train."):
             set_by_path(train_cfg, key[6:], value)
+        elif key.startswith("env.") and key not in all_paths(env_cfg):
+            set_by_path(env_cfg, key[4:], value)
         else:
             head = key.split(".")[0]
             in_env, in_train = head in _fields(env_cfg), head in _fields(train_cfg)

@@ -136,6 +136,7 @@ class LeggedRobot(VecEnv):
         self.rew_buf = torch.zeros(n, device=dev)
         self.reset_buf = torch.ones(n, dtype=torch.long, device=dev)
         self.time_out_buf = torch.zeros(n, dtype=torch.bool, device=dev)
+        self.diverged = torch.zeros(n, dtype=torch.bool, device=dev)
         self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
         self.common_step_counter = 0
 
@@ -289,13 +290,16 @@ class LeggedRobot(VecEnv):
             contact = torch.any(torch.norm(forces, dim=-1) > 1.0, dim=1)
         else:
             contact = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
-        self.time_out_buf[:] = self.episode_length_buf > self.max_episode_length
-        self.reset_buf[:] = contact | self.time_out_buf
+        # A world whose physics diverged (non-finite or absurd state) ends its episode; it is reset below.
+        self.diverged[:] = ~(torch.isfinite(self.sim.qpos).all(dim=1) & torch.isfinite(self.sim.qvel).all(dim=1)
+                             & (self.sim.qvel.abs() < 1e3).all(dim=1))
+        self.time_out_buf[:] = (self.episode_length_buf >= self.max_episode_length) & ~self.diverged
+        self.reset_buf[:] = contact | self.time_out_buf | self.diverged
 
     def compute_reward(self) -> None:
         self.rew_buf.zero_()
         for name, fn in zip(self.reward_names, self.reward_functions):
-            rew = fn() * self.reward_scales[name]
+            rew = (fn() * self.reward_scales[name]).masked_fill_(self.diverged, 0.0)
             self.rew_buf += rew
             self.episode_sums[name] += rew
             self.step_rewards[name] = rew
@@ -332,6 +336,7 @@ class LeggedRobot(VecEnv):
             total.masked_fill_(mask, 0.0)
             log[f"Episode_Reward/{key}"] = self.last_episode_sums[key].mean() / self.max_episode_length_s
         log["Episode/time_outs"] = self.time_out_buf.float().mean()
+        log["Sim/diverged_worlds"] = self.diverged.float().sum()
         self.extras["log"] = log
         self.extras["time_outs"] = self.time_out_buf
 

@@ -140,7 +140,10 @@ class LeggedRobotCfg(BaseConfig):
         gravity = [0.0, 0.0, -9.81]
         iterations = 10  # Newton solver iterations
         ls_iterations = 20
-        cone = "pyramidal"
+        # Elliptic cones with impratio 10 keep standing feet from creeping (MuJoCo's soft contacts
+        # let pyramidal/impratio-1 friction slip slowly: a standing ANYmal splayed 0.35 rad in 4 s).
+        cone = "elliptic"
+        impratio = 10.0
         nconmax = 0  # contacts per world; 0 = sized from the model
         njmax = 0  # constraint rows per world; 0 = sized from the model
         use_cuda_graph = True

@@ -1,0 +1,249 @@
+"""Simulator boundary and env dynamics: PD law, masked resets, time-outs, a standing ANYmal."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from legged_lab.sim.simulator import Simulator, contact_capacity
+
+DEFAULT_POSE = [0.0, 0.4, -0.8, 0.0, 0.4, -0.8, 0.0, -0.4, 0.8, 0.0, -0.4, 0.8]
+TOTAL_MASS = 52.13485  # URDF: base 26.37317 + 4 x (2.781 + 3.071 + 0.33842 + 0.25)
+
+
+def T(rows):
+    return torch.tensor(rows, dtype=torch.float32)
+
+
+def _direct_sim(env, control_type, kp=None, kd=None, num_worlds=2):
+    """A Simulator of the ANYmal model with decimation 1, so env.torques is the only substep's torque."""
+    kp = env.p_gains.numpy() if kp is None else np.asarray(kp, dtype=np.float32)
+    kd = env.d_gains.numpy() if kd is None else np.asarray(kd, dtype=np.float32)
+    sim = Simulator(env.mj_model, num_worlds, "cpu", 1, control_type, kp, kd, env.torque_limits.numpy())
+    sim.qpos[:, 0:3] = T([0.0, 0.0, 0.6])
+    sim.qpos[:, 3:7] = T([1.0, 0.0, 0.0, 0.0])
+    sim.qpos[:, 7:] = T(DEFAULT_POSE)
+    sim.qvel[:] = 0.0
+    return sim
+
+
+# ------------------------------------------------------------------------------------------------
+# (a) control law
+def test_pd_torque_first_substep(anymal_env):
+    sim = _direct_sim(anymal_env, "P")
+    # kp 80, kd 2 on every joint, torque limit 80.
+    delta = T([0.1, -0.2, 0.3, 0.0, 0.05, -0.5, 1.0, 0.25, -0.25, 0.0, 0.0, 0.0])
+    qd = T([0.0] * 9 + [5.0, -5.0, 2.0])
+    sim.qvel[0, 6:] = qd
+    sim.joint_target[0] = T(DEFAULT_POSE) + delta
+    # world 1: far-away targets saturate at +-80 N m.
+    sim.joint_target[1] = T([10.0] * 6 + [-10.0] * 6)
+    sim.qvel[1, 6:] = T([-100.0] * 6 + [100.0] * 6)  # damping pushes the same way: still 80
+    sim.step()
+    expected0 = [8.0, -16.0, 24.0, 0.0, 4.0, -40.0, 80.0, 20.0, -20.0, -10.0, 10.0, -4.0]
+    expected1 = [80.0] * 6 + [-80.0] * 6
+    torch.testing.assert_close(sim.torques, T([expected0, expected1]), atol=1e-4, rtol=1e-5)
+    torch.testing.assert_close(sim.ctrl, sim.torques)  # the torque is what MuJoCo's motors apply
+    assert float(sim.torques.abs().max()) <= 80.0
+
+
+def test_pd_torque_clip_both_signs(anymal_env):
+    sim = _direct_sim(anymal_env, "P", num_worlds=1)
+    sim.joint_target[0] = T(DEFAULT_POSE) + T([3.0, -3.0] * 6)  # 240 N m requested
+    sim.step()
+    torch.testing.assert_close(sim.torques[0], T([80.0, -80.0] * 6))
+
+
+def test_torque_and_velocity_control(anymal_env):
+    sim = _direct_sim(anymal_env, "T", num_worlds=1)
+    sim.joint_target[0] = T([100.0, -100.0, 5.0, -7.5] + [0.0] * 8)
+    sim.step()
+    torch.testing.assert_close(sim.torques[0], T([80.0, -80.0, 5.0, -7.5] + [0.0] * 8))
+
+    # V: tau = kp (target - qd) - kd (qd - last_qd) / dt, with last_qd = 0 at the start.
+    sim = _direct_sim(anymal_env, "V", kp=[10.0] * 12, kd=[0.01] * 12, num_worlds=1)
+    sim.qvel[0, 6:] = 1.0
+    sim.joint_target[0] = T([2.0] * 6 + [0.0] * 6)
+    sim.step()
+    # 10 (2 - 1) - 0.01 x 1 / 0.005 = 8; 10 (0 - 1) - 2 = -12.
+    torch.testing.assert_close(sim.torques[0], T([8.0] * 6 + [-12.0] * 6), atol=1e-4, rtol=1e-5)
+
+
+def test_env_torques_with_decimation_one(make_anymal):
+    """Through the env: with control.decimation=1, env.torques is the PD torque of the pre-step state."""
+    env = make_anymal(2, control__decimation=1)
+    assert env.dt == pytest.approx(0.005)
+    assert env.max_episode_length == 4000
+    assert env.reward_scales["tracking_lin_vel"] == pytest.approx(0.005)
+    torch.testing.assert_close(env.dof_pos, T([DEFAULT_POSE] * 2))  # reset to the default pose
+    env.dof_vel[:] = 0.0
+    env.dof_vel[0, 0] = 2.0  # damping: -2 x 2 = -4
+    env.dof_vel[1, 5] = -10.0  # +20
+    actions = torch.zeros(2, 12)
+    actions[0, :4] = T([0.5, -1.0, 2.5, -0.1])  # 80 x 0.5 x a = 20, -40, 100 -> 80, -4
+    actions[1, 5] = 1.0  # 40 + 20 = 60
+    actions[1, 6] = -3.0  # -120 -> -80
+    env.step(actions)
+    expected = torch.zeros(2, 12)
+    expected[0, :4] = T([20.0 - 4.0, -40.0, 80.0, -4.0])
+    expected[1, 5] = 60.0
+    expected[1, 6] = -80.0
+    torch.testing.assert_close(env.torques, expected, atol=1e-4, rtol=1e-5)
+
+
+def test_step_sets_targets_and_advances_decimation(clean_anymal):
+    env = clean_anymal
+    actions = torch.zeros(4, 12)
+    actions[0, 0] = 1.0
+    actions[1, 4] = -0.4
+    actions[2, :] = 200.0  # clipped to clip_actions = 100
+    time0 = torch.clone(torch.as_tensor(env.sim.d.time.numpy()))
+    env.step(actions)
+    expected = T([DEFAULT_POSE] * 4)
+    expected[0, 0] += 0.5  # action_scale 0.5
+    expected[1, 4] -= 0.2
+    expected[2] += 50.0
+    torch.testing.assert_close(env.sim.joint_target, expected)
+    assert float(env.actions[2, 0]) == 100.0
+    elapsed = torch.as_tensor(env.sim.d.time.numpy()) - time0
+    torch.testing.assert_close(elapsed.float(), T([0.02] * 4), atol=1e-6, rtol=0)  # 4 substeps of 5 ms
+
+
+# ------------------------------------------------------------------------------------------------
+# (b) masked reset
+def test_reset_touches_only_masked_worlds(clean_anymal):
+    env = clean_anymal
+    gen = torch.Generator().manual_seed(1)
+    for _ in range(3):
+        env.step(torch.randn(4, 12, generator=gen) * 0.5)
+    assert env.episode_length_buf.tolist() == [3, 3, 3, 3]
+    names = ["qpos", "qvel"]
+    snap = {n: getattr(env.sim, n).clone() for n in names}
+    buffers = ["episode_length_buf", "commands", "actions", "last_actions", "last_dof_vel", "feet_air_time"]
+    snap.update({n: getattr(env, n).clone() for n in buffers})
+    snap["joint_target"] = env.sim.joint_target.clone()
+    assert not torch.equal(env.dof_pos[0], T(DEFAULT_POSE))  # the state did move
+
+    mask = torch.tensor([True, False, False, True])
+    env.reset_idx(mask)
+
+    keep = ~mask
+    for n in names:
+        assert torch.equal(getattr(env.sim, n)[keep], snap[n][keep]), n
+    for n in buffers:
+        assert torch.equal(getattr(env, n)[keep], snap[n][keep]), n
+    assert torch.equal(env.sim.joint_target[keep], snap["joint_target"][keep])
+
+    # Masked worlds are at the initial state.
+    torch.testing.assert_close(env.root_pos[mask], T([[0.0, 0.0, 0.6]] * 2))
+    torch.testing.assert_close(env.root_quat[mask], T([[1.0, 0.0, 0.0, 0.0]] * 2))
+    torch.testing.assert_close(env.dof_pos[mask], T([DEFAULT_POSE] * 2))
+    assert torch.equal(env.sim.qvel[mask], torch.zeros(2, 18))
+    assert env.episode_length_buf.tolist() == [0, 3, 3, 0]
+    assert torch.equal(env.actions[mask], torch.zeros(2, 12))
+    assert torch.equal(env.last_actions[mask], torch.zeros(2, 12))
+    assert torch.equal(env.sim.joint_target[mask], torch.zeros(2, 12))
+    # New commands inside the ranges (x, y in [-1, 1], yaw in [-1.5, 1.5]).
+    cmd = env.commands[mask]
+    assert bool((cmd[:, :2].abs() <= 1.0).all()) and bool((cmd[:, 2].abs() <= 1.5).all())
+
+
+# ------------------------------------------------------------------------------------------------
+# (c) time-outs vs terminations
+def test_time_out_vs_base_contact(clean_anymal):
+    env = clean_anymal
+    assert env.max_episode_length == 1000  # 20 s / 0.02 s
+    env.episode_length_buf[:] = torch.tensor([env.max_episode_length + 1, 5, 0, env.max_episode_length - 1])
+    env.sim.cfrc_ext.zero_()
+    base = env.robot.body_names.index("base")
+    env.sim.cfrc_ext[1, base, 3:6] = T([0.0, 0.0, 100.0])
+    env.check_termination()
+    assert env.time_out_buf.tolist() == [True, False, False, False]
+    assert env.reset_buf.tolist() == [1, 1, 0, 0]
+    assert env._reward_termination().tolist() == [0.0, 1.0, 0.0, 0.0]
+
+    # Weak base contact (norm 1 N, not above it) does not terminate; contact on a foot neither.
+    env.episode_length_buf[:] = 0
+    env.sim.cfrc_ext.zero_()
+    env.sim.cfrc_ext[0, base, 3:6] = T([0.6, 0.0, 0.8])
+    env.sim.cfrc_ext[2, env.robot.body_names.index("LF_FOOT"), 3:6] = T([0.0, 0.0, 500.0])
+    env.check_termination()
+    assert env.reset_buf.tolist() == [0, 0, 0, 0]
+
+
+def test_time_out_at_max_episode_length(clean_anymal):
+    env = clean_anymal
+    env.episode_length_buf[0] = env.max_episode_length
+    env.check_termination()
+    assert bool(env.time_out_buf[0])
+    assert int(env.reset_buf[0]) == 1
+    assert float(env._reward_termination()[0]) == 0.0
+
+
+def test_step_reports_time_outs(clean_anymal):
+    env = clean_anymal
+    env.episode_length_buf[:] = torch.tensor([env.max_episode_length, 10, 10, 10])
+    _, rew, dones, extras = env.step(torch.zeros(4, 12))
+    time_outs = extras["time_outs"]
+    assert isinstance(time_outs, torch.Tensor)
+    assert time_outs.dtype == torch.bool and time_outs.shape == (4,)
+    assert time_outs.tolist() == [True, False, False, False]
+    assert dones.tolist() == [1, 0, 0, 0]
+    assert env.episode_length_buf.tolist() == [0, 11, 11, 11]  # world 0 was reset
+    assert rew.shape == (4,)
+
+
+# ------------------------------------------------------------------------------------------------
+# (d) + (e) standing
+def test_contact_capacity_sizing(anymal_env):
+    # Colliding robot geoms: 1 base cylinder + 4 legs x (thigh cylinder + shank cylinder + foot sphere):
+    # 4 + 4 x (4 + 4 + 1) = 40 contacts; rows: 2 (condim 3 - 1) = 4 per contact + 12 limited joints + nv 18.
+    assert contact_capacity(anymal_env.mj_model, False) == (40, 4 * 40 + 12 + 18)
+    # Self-collisions add 4 per robot geom.
+    ncon, njmax = contact_capacity(anymal_env.mj_model, True)
+    assert ncon == 40 + 4 * 13
+    assert njmax == 4 * ncon + 30
+    assert (anymal_env.sim.nconmax, anymal_env.sim.njmax) == (40, 190)
+
+
+def test_standing_anymal_carries_its_weight(clean_anymal):
+    env = clean_anymal
+    assert float(env.mj_model.body_mass.sum()) == pytest.approx(TOTAL_MASS, rel=1e-9)
+    weight = float(env.mj_model.body_mass.sum()) * 9.81
+    env.sim.overflow.zero_()
+    zeros = torch.zeros(4, 12)
+    forces, heights = [], []
+    for _ in range(75):  # 1.5 s
+        env.step(zeros)
+        forces.append(env.contact_forces[:, env.feet_indices, 2].sum(1).clone())
+        heights.append(env.root_pos[:, 2].clone())
+    forces, heights = torch.stack(forces), torch.stack(heights)
+    assert not bool(env.reset_buf.any())
+    assert env.episode_length_buf.tolist() == [75] * 4  # nobody fell or reset
+    mean_force = forces[-25:].mean(0)
+    torch.testing.assert_close(mean_force, torch.full((4,), weight), rtol=0.05, atol=0.0)
+    assert float(heights.min()) > 0.4
+    # Nothing but the feet touches the floor.
+    others = [i for i in range(len(env.robot.body_names)) if i not in env.feet_indices.tolist()]
+    assert float(env.contact_forces[:, others].abs().max()) < 1e-3
+    # (e) the contact buffers sized by contact_capacity did not overflow.
+    assert env.sim.nconmax > 0
+    assert int(env.sim.overflowed_worlds()) == 0
+    # One sphere-plane contact per foot and world, nothing else.
+    assert int(np.asarray(env.sim.d.nacon.numpy())[0]) == 4 * env.num_envs
+
+
+def test_standing_anymal_stays_put(clean_anymal):
+    env = clean_anymal
+    zeros = torch.zeros(4, 12)
+    for _ in range(50):  # 1 s to land and settle
+        env.step(zeros)
+    feet_start = env.body_pos[:, env.feet_indices, :2].clone()
+    height_start = env.root_pos[:, 2].clone()
+    for _ in range(100):  # 2 s more
+        env.step(zeros)
+    slide = torch.norm(env.body_pos[:, env.feet_indices, :2] - feet_start, dim=-1)
+    assert float(slide.max()) < 0.01  # feet stay within 1 cm
+    assert float((height_start - env.root_pos[:, 2]).abs().max()) < 0.01  # base height within 1 cm
+    torch.testing.assert_close(env.dof_pos[:, [0, 3, 6, 9]], torch.zeros(4, 4), atol=0.05, rtol=0)  # HAA
