@@ -7,7 +7,7 @@ set -uo pipefail
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 MUJOCO_GL=egl
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
 if [ -d .gl ] && [ ! -e /tmp/.gl_done ]; then for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig; touch /tmp/.gl_done; fi
-quiet() { grep --line-buffered -v -E "^Module |^Warp |^   |Kernel cache|^ +\(|^\)|Model: |MLP\(|Sequential|Linear\(|ELU\(|Distribution|torchvision|FutureWarning|return cls" ; }
+quiet() { grep --line-buffered -v -E "^Module |^Warp |^   (CUDA|Devices|\"c)|Kernel cache|^ +\(|^\)|Model: |MLP\(|Sequential|Linear\(|ELU\(|Distribution|torchvision|FutureWarning|return cls" ; }
 newest() { ls -d /tmp/logs/$1/*/ | tail -1; }
 case "$1" in
   bench)
@@ -39,8 +39,12 @@ case "$1" in
     cp "$run"/plots/play_*.png "$OUT/cubebot_play_plot.png"
     tar czf "$OUT/cubebot_run.tgz" -C /tmp/logs cubebot ;;
   study)
-    python scripts/cubebot_study.py --log_root /tmp/logs --output "$OUT/cubebot_study" ${2:+--max_iterations $2} 2>&1 \
-      | quiet > "$OUT/study.log"; tail -8 "$OUT/study.log"
+    /usr/bin/time -f "wall %e s" python scripts/cubebot_study.py --parallel --log_root /tmp/logs \
+      --output "$OUT/cubebot_study" ${2:+--max_iterations $2} 2>&1 | quiet > "$OUT/study.log"; tail -8 "$OUT/study.log"
+    run=$(newest cubebot_penalty_0.5)
+    python scripts/play.py --task=cubebot_penalty_0.5 --headless --log_root /tmp/logs 2>&1 | quiet | tail -3
+    cp "$run"/videos/*.mp4 "$OUT/cubebot_play.mp4"; cp "$run"/videos/*.png "$OUT/cubebot_frame.png"
+    cp "$run"/plots/play_*.png "$OUT/cubebot_play_plot.png"; cp "$run"/evaluation_*.json "$OUT/cubebot_eval.json"
     runs=""; for m in 0 0.1 0.5 1; do runs="$runs m$m=$(newest cubebot_penalty_$m)"; done
     python scripts/plot_training.py $runs -o "$OUT/cubebot_study_training.png" \
       --tags Episode_Reward/corner_height Episode_Reward/wheel_speed 2>&1 | tail -1

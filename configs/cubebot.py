@@ -58,6 +58,8 @@ class CubeBotCfg(LeggedRobotCfg):
             wheel_speed = -0.5  # the write-up's penalty multiplier
 
     class normalization(LeggedRobotCfg.normalization):
+        clip_actions = 1.0  # actions are wheel speeds in [-1, 1] x 200 rad/s, as in the write-up
+
         class obs_scales(LeggedRobotCfg.normalization.obs_scales):
             root_pos = 1.0
             lin_vel = 0.5

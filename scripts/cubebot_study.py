@@ -24,6 +24,7 @@ SCRIPTS = Path(__file__).resolve().parent
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--skip_training", action="store_true")
+    p.add_argument("--parallel", action="store_true", help="train the four presets at the same time")
     p.add_argument("--max_iterations", type=int)
     p.add_argument("--num_envs", type=int)
     p.add_argument("--episodes", type=int, default=1000)
@@ -32,14 +33,23 @@ def main() -> None:
     p.add_argument("--output", default="cubebot_study", help="path stem of the CSV and Markdown table")
     args = p.parse_args()
     common = [f"--{k}={v}" for k, v in (("device", args.device), ("log_root", args.log_root)) if v]
+    if not args.skip_training:
+        commands = []
+        for m in PENALTY_MULTIPLIERS:
+            train = [sys.executable, str(SCRIPTS / "train.py"), f"--task=cubebot_penalty_{m:g}", "--headless", *common]
+            train += [f"--max_iterations={args.max_iterations}"] if args.max_iterations else []
+            train += [f"--num_envs={args.num_envs}"] if args.num_envs else []
+            commands.append(train)
+        if args.parallel:  # one GPU has room for all four: run them side by side
+            procs = [subprocess.Popen(c, stdout=subprocess.DEVNULL) for c in commands]
+            if any(p.wait() != 0 for p in procs):
+                raise SystemExit("error: a training run failed")
+        else:
+            for c in commands:
+                subprocess.run(c, check=True)
     rows = []
     for m in PENALTY_MULTIPLIERS:
         task = f"--task=cubebot_penalty_{m:g}"
-        if not args.skip_training:
-            train = [sys.executable, str(SCRIPTS / "train.py"), task, "--headless", *common]
-            train += [f"--max_iterations={args.max_iterations}"] if args.max_iterations else []
-            train += [f"--num_envs={args.num_envs}"] if args.num_envs else []
-            subprocess.run(train, check=True)
         evaluate = [sys.executable, str(SCRIPTS / "evaluate.py"), task, f"--episodes={args.episodes}", *common]
         result = subprocess.run(evaluate, check=True, capture_output=True, text=True)
         values = {}

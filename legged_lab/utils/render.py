@@ -36,10 +36,11 @@ class VideoRecorder:
         path.parent.mkdir(parents=True, exist_ok=True)
         try:
             import imageio.v2 as imageio
+            import imageio_ffmpeg  # noqa: F401  (without it imageio picks a non-video plugin for .mp4)
 
             imageio.mimsave(path, self.frames, fps=fps, macro_block_size=1)
-        except (ImportError, RuntimeError, ValueError):
-            # No ffmpeg plugin (imageio-ffmpeg) here: OpenCV's writer, where it is installed, also makes mp4.
+        except ImportError:
+            # No ffmpeg plugin here: OpenCV's writer, where it is installed, also makes mp4.
             import cv2
 
             h, w = self.frames[0].shape[:2]
