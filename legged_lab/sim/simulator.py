@@ -9,16 +9,42 @@ reset are each captured once as a CUDA graph and replayed; on the CPU they run e
 
 from __future__ import annotations
 
+import ctypes.util
 import gc
+import os
 import warnings
 
 import mujoco
-import mujoco_warp as mjw
 import numpy as np
 import torch
 import warp as wp
 
-wp.config.quiet = True
+# Warp 1.19 reports kernel compiles and its start-up banner at INFO level; keep warnings only.
+wp.config.log_level = wp.LOG_WARNING
+
+
+def _init_warp_quietly() -> None:
+    """Initialize warp; on a machine without a CUDA driver hide its native 'no driver' warning.
+
+    A CPU-only machine is a supported case, and the warning would be the first line of every error
+    message the scripts print.
+    """
+    if ctypes.util.find_library("cuda") is not None:
+        wp.init()
+        return
+    saved, devnull = os.dup(2), os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 2)
+    try:
+        wp.init()
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
+
+
+_init_warp_quietly()
+
+import mujoco_warp as mjw  # noqa: E402
 
 CONTROL_TYPES = {"P": 0, "V": 1, "T": 2}
 

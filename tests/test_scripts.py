@@ -1,0 +1,129 @@
+"""End-to-end: the scripts as a user runs them (train, play, export, errors, a user's own robot file)."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPTS = ROOT / "scripts"
+
+
+def run_script(name: str, *args: str, check: bool = True) -> subprocess.CompletedProcess:
+    result = subprocess.run([sys.executable, str(SCRIPTS / name), *args], capture_output=True, text=True,
+                            cwd=ROOT, timeout=600)
+    if check and result.returncode != 0:
+        raise AssertionError(f"{name} {' '.join(args)} failed ({result.returncode}):\n{result.stderr[-3000:]}")
+    return result
+
+
+@pytest.fixture(scope="module")
+def trained_run(tmp_path_factory) -> Path:
+    """A 2-iteration anymal_flat training with 4 envs on the CPU."""
+    log_root = tmp_path_factory.mktemp("logs")
+    out = run_script("train.py", "--task=anymal_flat", "--num_envs=4", "--max_iterations=2", "--device=cpu",
+                     f"--log_root={log_root}", "--headless", "--seed=3")
+    assert "training on the CPU" in out.stdout
+    runs = list((log_root / "flat_anymal_c").iterdir())
+    assert len(runs) == 1
+    return runs[0]
+
+
+def test_training_writes_checkpoints_and_configs(trained_run):
+    assert (trained_run / "model_0.pt").is_file() and (trained_run / "model_1.pt").is_file()
+    assert (trained_run / "env_cfg.json").is_file() and (trained_run / "train_cfg.json").is_file()
+    assert list(trained_run.glob("events.out.tfevents.*"))
+    saved = (trained_run / "train_cfg.json").read_text()
+    assert '"task": "anymal_flat"' in saved and '"seed": 3' in saved
+
+
+def test_play_loads_exports_records_and_torchscript_matches_actor(trained_run):
+    log_root = trained_run.parents[1]
+    run_script("play.py", "--task=anymal_flat", f"--log_root={log_root}", "--device=cpu", "--steps=15",
+               "--num_envs=2")
+    jit_path = trained_run / "exported" / "policy.pt"
+    assert jit_path.is_file() and (trained_run / "exported" / "policy.onnx").is_file()
+    assert (trained_run / "plots" / "play_1.png").stat().st_size > 10_000
+    video = trained_run / "videos" / "play_1.mp4"
+    assert video.stat().st_size > 1_000 and video.read_bytes()[4:8] == b"ftyp"  # an mp4 container
+
+    # The exported TorchScript policy reproduces the actor's deterministic actions.
+    from types import SimpleNamespace
+
+    from legged_lab.tasks.inference import load_trained
+
+    args = SimpleNamespace(task="anymal_flat", log_root=str(log_root), device="cpu", num_envs=3, seed=0,
+                           headless=True, load_run=None, checkpoint=None, set=[], resume=False,
+                           max_iterations=None, experiment_name=None, run_name=None)
+    trained = load_trained(args)
+    env = trained.env
+    obs = env.get_observations()
+    for _ in range(3):
+        with torch.inference_mode():
+            actions = trained.policy(obs)
+        jit = torch.jit.load(str(jit_path))
+        torch.testing.assert_close(jit(obs["policy"].clone()), actions, atol=1e-5, rtol=1e-5)
+        obs, _, _, _ = env.step(actions)
+
+
+def _one_error_line(result) -> str:
+    assert result.returncode == 2, result.stderr
+    lines = [line for line in result.stderr.strip().splitlines() if line.strip()]
+    assert len(lines) == 1, result.stderr
+    return lines[0]
+
+
+def test_unknown_task_is_one_line_with_the_list(tmp_path):
+    line = _one_error_line(run_script("train.py", "--task=anymal_flt", "--device=cpu", f"--log_root={tmp_path}",
+                                      check=False))
+    assert "unknown task 'anymal_flt'" in line and "anymal_flat" in line and "cubebot" in line
+    assert not any(tmp_path.iterdir())  # nothing written
+
+
+def test_mistyped_config_key_names_the_nearest(tmp_path):
+    line = _one_error_line(run_script("train.py", "--task=anymal_flat", "--device=cpu", f"--log_root={tmp_path}",
+                                      "--set", "rewards.scales.torqes=-1e-4", check=False))
+    assert "rewards.scales.torqes" in line and "rewards.scales.torques" in line
+    line = _one_error_line(run_script("train.py", "--task=anymal_flat", "--device=cpu", f"--log_root={tmp_path}",
+                                      "--set", "env.num_envs=many", check=False))
+    assert "env.num_envs" in line and "int" in line
+    assert not any(tmp_path.iterdir())
+
+
+def test_missing_run_and_incompatible_checkpoint(trained_run, tmp_path):
+    line = _one_error_line(run_script("play.py", "--task=anymal_flat", "--device=cpu", f"--log_root={tmp_path}",
+                                      check=False))
+    assert "no runs in" in line and "train first" in line
+    log_root = trained_run.parents[1]
+    before = sorted(p.name for p in trained_run.rglob("*"))
+    line = _one_error_line(run_script("play.py", "--task=anymal_flat", "--device=cpu", f"--log_root={log_root}",
+                                      "--set", "actor.hidden_dims=[64, 64]", "--num_envs=2", check=False))
+    assert "does not fit" in line and "model_1.pt" in line
+    line = _one_error_line(run_script("play.py", "--task=cubebot", "--device=cpu", f"--log_root={log_root}",
+                                      "--experiment_name=flat_anymal_c", check=False))
+    assert "trained for task 'anymal_flat'" in line
+    assert sorted(p.name for p in trained_run.rglob("*")) == before  # nothing overwritten or added
+
+
+def test_missing_robot_file_is_one_line(tmp_path):
+    line = _one_error_line(run_script("train.py", "--task=anymal_flat", "--device=cpu", f"--log_root={tmp_path}",
+                                      "--set", "asset.file=/nonexistent/robot.urdf", check=False))
+    assert "robot file not found" in line and "/nonexistent/robot.urdf" in line
+
+
+def test_readme_example_registers_and_trains(tmp_path):
+    readme = (ROOT / "README.md").read_text()
+    match = re.search(r"<!-- example: my_robot.py -->\s*```python\n(.*?)```", readme, re.S)
+    assert match, "README lost its my_robot.py example"
+    config_file = tmp_path / "my_robot.py"
+    config_file.write_text(match.group(1))
+    run_script("train.py", f"--config_file={config_file}", "--task=my_robot", "--num_envs=2",
+               "--max_iterations=1", "--device=cpu", f"--log_root={tmp_path / 'logs'}", "--headless")
+    run = next((tmp_path / "logs" / "my_robot").iterdir())
+    assert (run / "model_0.pt").is_file()
+    assert '"lin_vel_x": [\n        0.0,\n        1.5\n      ]' in (run / "env_cfg.json").read_text()
