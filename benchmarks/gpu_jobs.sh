@@ -49,4 +49,13 @@ case "$1" in
     python scripts/plot_training.py $runs -o "$OUT/cubebot_study_training.png" \
       --tags Episode_Reward/corner_height Episode_Reward/wheel_speed 2>&1 | tail -1
     tar czf "$OUT/study_runs.tgz" --exclude='*.pt' -C /tmp/logs $(cd /tmp/logs && ls -d cubebot_penalty_*) ;;
+  all)
+    # Session 2: the ANYmal re-training runs beside the four-way CubeBot study on one GPU (the training
+    # throughput of each is then shared; standalone speeds come from the bench/anymal/cubebot jobs).
+    res=$OUT/res; mkdir -p "$res"
+    (OUT=$res bash "$0" anymal 520; OUT=$res bash "$0" play_anymal) > "$res/anymal_job.log" 2>&1 &
+    OUT=$res bash "$0" study > "$res/study_job.log" 2>&1
+    wait
+    cat "$res/anymal_job.log" "$res/study_job.log" | tail -45
+    tar czf "$OUT/results.tgz" -C "$OUT" res && rm -rf "$res" ;;
 esac

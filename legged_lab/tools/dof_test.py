@@ -9,7 +9,9 @@ does), torque limits from the URDF efforts and the task's decimation, run by the
 
 Worlds run in parallel, one per actuated joint: in world ``j`` joint ``j`` follows the test signal
 and every other joint is held at its default angle (P) or at zero speed / torque (V, T). So each
-joint is tested alone, as when testing them in turn, in the time of one.
+joint is tested alone, as when testing them in turn, in the time of one. One more world holds every
+joint: the motion a joint makes there (sagging or swinging under gravity) is not a response to the
+command, so the flags judge the motion relative to that held run.
 
 The test signal, over ``seconds_per_joint`` after a short settle at the default pose, is a smooth
 ramp-hold profile 0 -> +1 -> hold -> -1 -> hold -> 0, scaled per control type:
@@ -21,9 +23,9 @@ ramp-hold profile 0 -> +1 -> hold -> -1 -> hold -> 0, scaled per control type:
 
 Per joint it flags ``hits_limit`` (reached position within 2 % of a finite range end, or torque at
 its limit for more than 20 % of the sweep under P/V), ``does_not_move`` (reached position range (P)
-or speed range (V) under 10 % of the commanded range; under T, less than 0.05 rad of motion) and
-``wrong_direction`` (commanded and reached signal anti-correlated: position for P, speed for V,
-acceleration for T).
+or speed range (V) under 10 % of the commanded range; under T, less than 0.05 rad of motion) and ``wrong_direction`` (a joint that moves, with commanded and
+reached signal anti-correlated: position for P, speed for V, acceleration for T). Both judge the
+response: the reached signal less the held run's.
 """
 
 from __future__ import annotations
@@ -103,7 +105,8 @@ def _jsonable(obj):
 def build_test_sim(env_cfg, device: str, num_worlds: int | None = None, lift: float = DEFAULT_LIFT):
     """The task's robot on a fixed base, lifted and without floor contact, with the task's controller.
 
-    Returns (sim, robot, default_dof_pos, kp, kd). ``num_worlds`` defaults to one per actuated joint.
+    Returns (sim, robot, default_dof_pos, kp, kd). ``num_worlds`` defaults to one per actuated joint
+    plus one.
     """
     cfg = copy.deepcopy(env_cfg)
     cfg.asset.fix_base_link = True
@@ -124,7 +127,7 @@ def build_test_sim(env_cfg, device: str, num_worlds: int | None = None, lift: fl
     kp = _match_by_name(names, cfg.control.stiffness, "stiffness", gains_required)
     kd = _match_by_name(names, cfg.control.damping, "damping", gains_required)
     sim = Simulator(
-        model, num_worlds or len(names), device, cfg.control.decimation, control_type,
+        model, num_worlds or len(names) + 1, device, cfg.control.decimation, control_type,
         kp, kd, robot.joints.effort, nconmax=cfg.sim.nconmax or None, njmax=cfg.sim.njmax or None,
         self_collisions=cfg.asset.self_collisions, use_cuda_graph=cfg.sim.use_cuda_graph,
     )
@@ -149,8 +152,10 @@ def _commands(control_type: str, env_cfg, robot, default: np.ndarray, shape: np.
     return shape[:, None] * amplitude[None]
 
 
-def _analyze(control_type: str, cmd, pos, vel, tau, lower, upper, effort, dt) -> dict:
+def _analyze(control_type: str, cmd, pos, vel, tau, held_pos, held_vel, lower, upper, effort, dt) -> dict:
     reached = pos if control_type == "P" else vel
+    # The response to the command: reached less what the joint does when held (gravity sag, swing).
+    response = (pos - held_pos + held_pos[0]) if control_type == "P" else (vel - held_vel)
     cmd_range = [float(cmd.min()), float(cmd.max())]
     reached_range = [float(reached.min()), float(reached.max())]
     if control_type == "P":
@@ -161,12 +166,18 @@ def _analyze(control_type: str, cmd, pos, vel, tau, lower, upper, effort, dt) ->
         rms = float(np.sqrt(np.mean((cmd - tau) ** 2)))
 
     if control_type == "T":
-        corr = _correlation(cmd[1:], np.diff(vel) / dt)  # torque against the acceleration it causes
-        does_not_move = float(pos.max() - pos.min()) < T_MIN_MOTION
+        corr = _correlation(cmd[1:], np.diff(response) / dt)  # torque against the acceleration it causes
+        gain = float("nan")
+        moved = pos - held_pos
+        does_not_move = float(moved.max() - moved.min()) < T_MIN_MOTION
     else:
-        corr = _correlation(cmd, reached)
-        does_not_move = (reached_range[1] - reached_range[0]) < MOVE_FRACTION * (cmd_range[1] - cmd_range[0])
-    wrong_direction = bool(np.isfinite(corr) and corr < 0.0)
+        corr = _correlation(cmd, response)
+        # Least-squares slope of the response on the command: 1 when it tracks.
+        var = float(np.var(cmd))
+        gain = float(np.mean((cmd - cmd.mean()) * (response - response.mean())) / var) if var > 1e-12 else float("nan")
+        does_not_move = bool(float(response.max() - response.min()) < MOVE_FRACTION * (cmd_range[1] - cmd_range[0]))
+    # A joint that does not move has no direction: its correlation is noise.
+    wrong_direction = bool(not does_not_move and np.isfinite(corr) and corr < 0.0)
 
     at_limit = False
     if np.isfinite(lower) and np.isfinite(upper):
@@ -188,6 +199,7 @@ def _analyze(control_type: str, cmd, pos, vel, tau, lower, upper, effort, dt) ->
         "at_position_limit": at_limit,
         "tracking_rms": rms,
         "correlation": corr,
+        "response_gain": gain,
         **flags,
         "flags": [f for f in FLAGS if flags[f]],
     }
@@ -219,11 +231,12 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
 
     commands = _commands(control_type, env_cfg, robot, default, profile(steps))  # (steps, nu)
     hold = default if control_type == "P" else np.zeros(nu)
-    eye = torch.eye(nu, dtype=torch.bool, device=dev)
-    hold_t = f32(hold).expand(nu, nu)
+    nw = sim.num_worlds  # world j < nu drives joint j; the last world holds every joint
+    eye = torch.eye(nw, nu, dtype=torch.bool, device=dev)
+    hold_t = f32(hold).expand(nw, nu)
 
     sim.reset(torch.ones(sim.num_worlds, dtype=torch.bool, device=dev))
-    sim.qpos[:, qadr] = f32(default).expand(nu, nu)
+    sim.qpos[:, qadr] = f32(default).expand(nw, nu)
     sim.qvel[:, dadr] = 0.0
     sim.joint_target.copy_(hold_t)
     for _ in range(settle):
@@ -240,15 +253,18 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
         except Exception as exc:  # no GL here: the numbers and the plot still come
             notes.append(f"no video ({type(exc).__name__}: {exc}); set MUJOCO_GL=egl or osmesa")
 
-    record = {k: torch.zeros(steps, nu, device=dev) for k in ("target", "position", "velocity", "torque")}
+    keys = ("target", "position", "velocity", "torque", "held_position", "held_velocity")
+    record = {k: torch.zeros(steps, nu, device=dev) for k in keys}
     for k in range(steps):
         # World j drives joint j; the others hold.
-        sim.joint_target.copy_(torch.where(eye, f32(commands[k]).expand(nu, nu), hold_t))
+        sim.joint_target.copy_(torch.where(eye, f32(commands[k]).expand(nw, nu), hold_t))
         sim.step()
         record["target"][k] = torch.diagonal(sim.joint_target)
         record["position"][k] = torch.diagonal(sim.qpos[:, qadr])
         record["velocity"][k] = torch.diagonal(sim.qvel[:, dadr])
         record["torque"][k] = torch.diagonal(sim.torques)
+        record["held_position"][k] = sim.qpos[nu, qadr]
+        record["held_velocity"][k] = sim.qvel[nu, dadr]
         if recorder is not None:
             for j in range(nu):
                 recorder.world = j
@@ -261,7 +277,7 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
         joints[joint] = {
             "kp": float(kp[j]), "kd": float(kd[j]), "default": float(default[j]),
             **_analyze(control_type, traces["target"][:, j], traces["position"][:, j], traces["velocity"][:, j],
-                       traces["torque"][:, j], robot.joints.lower[j], robot.joints.upper[j],
+                       traces["torque"][:, j], traces["held_position"][:, j], traces["held_velocity"][:, j], robot.joints.lower[j], robot.joints.upper[j],
                        robot.joints.effort[j], dt),
         }
     result = {
@@ -330,11 +346,13 @@ def plot_dof_test(result: dict, path: str | Path) -> Path:
         tr = result["traces"][joint]
         t = (np.arange(len(tr["target"])) + 1) * dt
         reached = tr["position"] if ctype == "P" else tr["velocity"]
+        held = tr["held_position"] if ctype == "P" else tr["held_velocity"]
         if ctype == "T":
             ax.plot(t, reached, "-", color="tab:blue", label=f"velocity ({u['reached']})", linewidth=1.3)
         else:
             ax.plot(t, tr["target"], "--", color="tab:gray", label="target", linewidth=1.2)
             ax.plot(t, reached, "-", color="tab:blue", label=f"reached {u['reached_signal']}", linewidth=1.3)
+        ax.plot(t, held, ":", color="tab:green", label="held, no command", linewidth=1.0)
         lo, hi = r["joint_limits"]
         if ctype == "P" and np.isfinite(lo) and np.isfinite(hi):
             for limit in (lo, hi):
@@ -351,7 +369,7 @@ def plot_dof_test(result: dict, path: str | Path) -> Path:
         twin.set_ylabel("torque (N m)", color="tab:red")
         flags = ", ".join(r["flags"]) or "ok"
         ax.set_title(f"{joint}: {flags}", fontsize=9, color="tab:red" if r["flags"] else "black")
-        lines = ax.get_lines()[:2] + twin.get_lines()[:2]
+        lines = ax.get_lines()[:3] + twin.get_lines()[:2]
         ax.legend(lines, [line.get_label() for line in lines], fontsize=6, loc="best")
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
