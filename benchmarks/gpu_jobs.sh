@@ -53,8 +53,8 @@ case "$1" in
     # Session 2: the ANYmal re-training runs beside the four-way CubeBot study on one GPU (the training
     # throughput of each is then shared; standalone speeds come from the bench/anymal/cubebot jobs).
     res=$OUT/res; mkdir -p "$res"
-    (OUT=$res bash "$0" anymal 520; OUT=$res bash "$0" play_anymal) > "$res/anymal_job.log" 2>&1 &
-    OUT=$res bash "$0" study > "$res/study_job.log" 2>&1
+    (OUT=$res bash "$0" anymal 400; OUT=$res timeout 60 bash "$0" play_anymal) > "$res/anymal_job.log" 2>&1 &
+    OUT=$res timeout 480 bash "$0" study ${2:-} > "$res/study_job.log" 2>&1
     wait
     cat "$res/anymal_job.log" "$res/study_job.log" | tail -45
     tar czf "$OUT/results.tgz" -C "$OUT" res && rm -rf "$res" ;;

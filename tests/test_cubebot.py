@@ -238,8 +238,9 @@ def _linear_policy(env: CubeBot):
 
 
 def _hand_run(env: CubeBot, policy, seed: int) -> dict[str, torch.Tensor]:
-    """One episode per world, the way a user would log it; metrics read after each step."""
+    """One episode per world, the way a user would log it; metrics of each step's own (pre-reset) state."""
     torch.manual_seed(seed)
+    env.collect_task_metrics = True
     obs, _ = env.reset()
     steps, n = env.max_episode_length, env.num_envs
     out = {k: torch.zeros(n, dtype=torch.float64) for k in
@@ -251,7 +252,7 @@ def _hand_run(env: CubeBot, policy, seed: int) -> dict[str, torch.Tensor]:
         out["total"] += rew.double()
         out["corner_height"] += env.step_rewards["corner_height"].double()
         out["wheel_speed"] += env.step_rewards["wheel_speed"].double()
-        metrics = env.task_metrics()
+        metrics = env.step_metrics
         out["ch_sum"] += metrics["corner_height"].double()
         out["ws_sum"] += metrics["wheel_speed_penalty"].double()
         # The penalty of the episode's own last state is what the reward term used.
@@ -260,6 +261,7 @@ def _hand_run(env: CubeBot, policy, seed: int) -> dict[str, torch.Tensor]:
             out["ch_half"] += metrics["corner_height"].double()
             half += 1
     out["ch_half"] /= half
+    env.collect_task_metrics = False
     return out
 
 
@@ -299,10 +301,6 @@ def test_evaluation_reward_sums_match_hand_run(cube_env, evaluated):
                        (table["corner_height/second_half_mean"] >= 0.5).float())
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "evaluate_policy reads env.task_metrics() after env.step(), i.e. after the time-out reset: the "
-    "metrics of an episode's last step are those of the next episode's first state, so "
-    "'<metric>/sum' (and second_half_mean) no longer match the reward terms computed before the reset"))
 def test_evaluation_metric_sums_are_consistent_with_reward_terms(cube_env, evaluated):
     env = cube_env
     table, hand = evaluated

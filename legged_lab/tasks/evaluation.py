@@ -21,6 +21,7 @@ def evaluate_policy(env, policy, episodes: int) -> dict[str, torch.Tensor]:
     rounds = math.ceil(episodes / env.num_envs)
     per_episode: dict[str, list[torch.Tensor]] = {}
     steps = env.max_episode_length
+    env.collect_task_metrics = True
     with torch.inference_mode():
         for _ in range(rounds):
             obs, _ = env.reset()
@@ -36,7 +37,7 @@ def evaluate_policy(env, policy, episodes: int) -> dict[str, torch.Tensor]:
                     _add(sums, f"reward/{name}", rew * w)
                 second_half = w * float(t >= steps // 2)
                 half_counts += second_half
-                for name, value in env.task_metrics().items():
+                for name, value in env.step_metrics.items():
                     _add(sums, f"{name}/sum", value * w)
                     _add(sums, f"{name}/second_half_mean", value * second_half)
                 active &= ~dones.bool()
@@ -44,6 +45,7 @@ def evaluate_policy(env, policy, episodes: int) -> dict[str, torch.Tensor]:
                 if key.endswith("/second_half_mean"):
                     value = value / half_counts.clamp(min=1.0)
                 per_episode.setdefault(key, []).append(value)
+    env.collect_task_metrics = False
     out = {k: torch.cat(v)[:episodes] for k, v in per_episode.items()}
     out.update({k: v[:episodes] for k, v in env.episode_summary(out).items()})
     return out

@@ -49,8 +49,10 @@ SATURATION_FRACTION = 0.2  # torque at its limit for more than this fraction of 
 SATURATION_LEVEL = 0.99  # |torque| at or above this fraction of the limit counts as saturated
 MOVE_FRACTION = 0.1  # reached range below this fraction of the commanded range: does_not_move
 T_MIN_MOTION = 0.05  # rad: under torque control, less motion than this is does_not_move
+T_LIMIT_BAND = 0.05  # T: steps this close (fraction of the range) to a limit do not count for direction
 DEFAULT_LIFT = 1.0  # m above the world origin for the fixed root
 DEFAULT_SETTLE_S = 0.25  # s at the default pose before the sweep (not recorded)
+VIDEO_MAX_FPS = 30.0  # the video renders every n-th control step to stay at or below this
 
 # (phase, level) knots of the test signal, joined by cosine ease-in/out segments.
 PROFILE_KNOTS = ((0.0, 0.0), (0.2, 1.0), (0.35, 1.0), (0.65, -1.0), (0.8, -1.0), (1.0, 0.0))
@@ -166,7 +168,15 @@ def _analyze(control_type: str, cmd, pos, vel, tau, held_pos, held_vel, lower, u
         rms = float(np.sqrt(np.mean((cmd - tau) ** 2)))
 
     if control_type == "T":
-        corr = _correlation(cmd[1:], np.diff(response) / dt)  # torque against the acceleration it causes
+        # Torque against the acceleration it causes, away from the joint limits (impacts there
+        # decelerate the joint whatever the torque).
+        accel = np.diff(response) / dt
+        free = np.ones(len(accel), dtype=bool)
+        if np.isfinite(lower) and np.isfinite(upper):
+            band = T_LIMIT_BAND * (upper - lower)
+            inside = (pos > lower + band) & (pos < upper - band)
+            free = inside[1:] & inside[:-1]
+        corr = _correlation(cmd[1:][free], accel[free])
         gain = float("nan")
         moved = pos - held_pos
         does_not_move = float(moved.max() - moved.min()) < T_MIN_MOTION
@@ -244,6 +254,7 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
 
     recorder = None
     notes = []
+    stride = max(1, int(round(1.0 / (dt * VIDEO_MAX_FPS))))
     if video:
         try:
             from legged_lab.utils.render import VideoRecorder
@@ -265,7 +276,7 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
         record["torque"][k] = torch.diagonal(sim.torques)
         record["held_position"][k] = sim.qpos[nu, qadr]
         record["held_velocity"][k] = sim.qvel[nu, dadr]
-        if recorder is not None:
+        if recorder is not None and k % stride == 0:
             for j in range(nu):
                 recorder.world = j
                 recorder.capture()
@@ -302,9 +313,9 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
         result["files"]["plot"] = str(plot_dof_test(result, out / "dof_test.png"))
         if recorder is not None:
             # Frames were captured world by world within each step: order them joint by joint.
-            frames = recorder.frames
-            recorder.frames = [frames[k * nu + j] for j in range(nu) for k in range(steps)]
-            result["files"]["video"] = str(recorder.save(out / "dof_test.mp4", fps=1.0 / dt))
+            frames, per_joint = recorder.frames, len(recorder.frames) // nu
+            recorder.frames = [frames[k * nu + j] for j in range(nu) for k in range(per_joint)]
+            result["files"]["video"] = str(recorder.save(out / "dof_test.mp4", fps=1.0 / (dt * stride)))
         result["files"]["json"] = str(out / "dof_test.json")
         Path(result["files"]["json"]).write_text(json.dumps(_jsonable(result), indent=1))
     if recorder is not None:

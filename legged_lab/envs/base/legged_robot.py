@@ -139,6 +139,8 @@ class LeggedRobot(VecEnv):
         self.diverged = torch.zeros(n, dtype=torch.bool, device=dev)
         self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
         self.common_step_counter = 0
+        self.collect_task_metrics = False
+        self.step_metrics: dict[str, torch.Tensor] = {}
 
         names = self.robot.body_names
         a = self.cfg.asset
@@ -253,6 +255,8 @@ class LeggedRobot(VecEnv):
         self._post_physics_step_callback()
         self.check_termination()
         self.compute_reward()
+        if self.collect_task_metrics:  # evaluation reads them; taken before the resets change the state
+            self.step_metrics = self.task_metrics()
         self.reset_idx(self.reset_buf.bool())
         self._refresh_base_state()
         self.compute_observations()
