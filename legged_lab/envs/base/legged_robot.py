@@ -203,10 +203,12 @@ class LeggedRobot(VecEnv):
         dr, n, dev = self.cfg.domain_rand, self.num_envs, self.device
         if dr.randomize_friction:
             lo, hi = dr.friction_range
-            robot_friction = torch.rand(n, 1, device=dev) * (hi - lo) + lo
-            # legged_gym samples the robot's friction and PhysX averages it with the ground's; MuJoCo
-            # takes the max of two geoms, so both get the averaged value (same effective range).
-            self.friction_coeffs = 0.5 * (robot_friction + self.cfg.terrain.static_friction)
+            friction = torch.rand(n, 1, device=dev) * (hi - lo) + lo
+            if dr.friction_average_with_ground:
+                # PhysX (legged_gym) averages the robot's sampled friction with the ground's.
+                friction = 0.5 * (friction + self.cfg.terrain.static_friction)
+            self.friction_coeffs = friction
+            # MuJoCo combines two geoms' friction with max(): floor and robot get the same value.
             self.sim.model_fields["geom_friction"][:, :, 0] = self.friction_coeffs
         if dr.randomize_base_mass:
             lo, hi = dr.added_mass_range

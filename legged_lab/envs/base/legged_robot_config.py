@@ -75,6 +75,9 @@ class LeggedRobotCfg(BaseConfig):
     class domain_rand:
         randomize_friction = True
         friction_range = [0.5, 1.25]
+        # False: the sampled value is the contact friction (MuJoCo). True: average it with the ground's
+        # friction as PhysX did in legged_gym (an ANYmal range [0, 1.5] then acts as [0.5, 1.25]).
+        friction_average_with_ground = False
         randomize_base_mass = False
         added_mass_range = [-1.0, 1.0]  # kg
         push_robots = True
