@@ -28,7 +28,7 @@ import torch
 import warp as wp
 
 from legged_lab.tasks import registry
-from legged_lab.utils.plots import _pyplot
+from legged_lab.utils.plots import pyplot
 
 RESULTS_DIR = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
 
@@ -124,7 +124,7 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
 
 
 def plot_results(results: list[dict], path: Path, card: str) -> None:
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for task in dict.fromkeys(r["task"] for r in results):
         rows = sorted((r for r in results if r["task"] == task), key=lambda r: r["num_envs"])

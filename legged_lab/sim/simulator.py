@@ -188,8 +188,7 @@ class Simulator:
         # Per-world model fields (present only if listed in randomized_fields).
         self.model_fields = {name: t(getattr(self.m, name)) for name in randomized_fields}
 
-        self._step_graph = None
-        self._reset_graph = None
+        self._graphs: dict[str, object] = {}
         self._use_graph = use_cuda_graph and self.wp_device.is_cuda
         if self.wp_device.is_cuda:
             # One stream for warp and torch: ordering between torch ops and graph launches is implied.
@@ -231,15 +230,20 @@ class Simulator:
                     gc.enable()
         return capture.graph
 
-    def step(self) -> None:
-        """Advance every world by one control step (decimation physics steps)."""
+    def _launch(self, fn, graph_name: str) -> None:
+        """Run fn: on CUDA as a graph captured on first use and replayed after, on the CPU eagerly."""
         if self._use_graph:
-            if self._step_graph is None:
-                self._step_graph = self._capture(self._control_step)
-            wp.capture_launch(self._step_graph)
+            graph = self._graphs.get(graph_name)
+            if graph is None:
+                graph = self._graphs[graph_name] = self._capture(fn)
+            wp.capture_launch(graph)
         else:
             with wp.ScopedDevice(self.wp_device):
-                self._control_step()
+                fn()
+
+    def step(self) -> None:
+        """Advance every world by one control step (decimation physics steps)."""
+        self._launch(self._control_step, "step")
 
     def reset(self, mask: torch.Tensor) -> None:
         """Reset the worlds where ``mask`` is True to the model's default state (qpos0, zero velocity).
@@ -247,13 +251,7 @@ class Simulator:
         The caller then writes their qpos/qvel through the views. No host synchronization.
         """
         self.reset_mask.copy_(mask)
-        if self._use_graph:
-            if self._reset_graph is None:
-                self._reset_graph = self._capture(self._masked_reset)
-            wp.capture_launch(self._reset_graph)
-        else:
-            with wp.ScopedDevice(self.wp_device):
-                self._masked_reset()
+        self._launch(self._masked_reset, "reset")
         self.joint_target.masked_fill_(mask[:, None], 0.0)
         t_last = wp.to_torch(self._last_qvel)
         t_last.masked_fill_(mask[:, None], 0.0)

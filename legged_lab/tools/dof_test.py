@@ -41,6 +41,7 @@ import torch
 from legged_lab.envs.base.legged_robot import _match_by_name
 from legged_lab.robots.description import build_robot
 from legged_lab.sim.simulator import Simulator
+from legged_lab.utils.plots import pyplot, save_figure
 
 RANGE_MARGIN = 0.05  # P sweeps stop this fraction of the range short of each URDF limit
 UNLIMITED_AMPLITUDE = 1.5  # rad either side of the default for joints without finite limits
@@ -342,10 +343,7 @@ def format_table(result: dict) -> str:
 
 def plot_dof_test(result: dict, path: str | Path) -> Path:
     """One subplot per joint: target and reached signal, and the applied torque on a twin axis."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     joints = result["joints"]
     n = len(joints)
@@ -385,9 +383,4 @@ def plot_dof_test(result: dict, path: str | Path) -> Path:
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
     fig.suptitle(f"dof test: {result['task']} (control {ctype}, {result['seconds_per_joint']:.2f} s per joint)")
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100)

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 
-def _pyplot():
+def pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
@@ -16,9 +16,20 @@ def _pyplot():
     return plt
 
 
+def save_figure(fig, path: str | Path, dpi: int = 110) -> Path:
+    """Lay out, write (creating the folder) and close a matplotlib figure."""
+    plt = pyplot()
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def plot_traces(traces: dict[str, dict[str, np.ndarray]], dt: float, path: str | Path, title: str = "") -> Path:
     """One subplot per panel; each panel maps a line label to a 1-D series sampled every dt."""
-    plt = _pyplot()
+    plt = pyplot()
     n = len(traces)
     cols = 2 if n > 1 else 1
     rows = (n + cols - 1) // cols
@@ -37,12 +48,7 @@ def plot_traces(traces: dict[str, dict[str, np.ndarray]], dt: float, path: str |
         ax.axis("off")
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def read_scalars(run_dir: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -60,7 +66,7 @@ def read_scalars(run_dir: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]
 
 def plot_training(runs: dict[str, str | Path], tags: list[str], path: str | Path, title: str = "") -> Path:
     """Training curves of one or more runs (label -> run folder), one subplot per tag."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(tags), figsize=(5.0 * len(tags), 3.4), squeeze=False)
     for label, run in runs.items():
         scalars = read_scalars(run)
@@ -75,9 +81,4 @@ def plot_training(runs: dict[str, str | Path], tags: list[str], path: str | Path
         ax.legend(fontsize=8)
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
