@@ -7,7 +7,7 @@ For each task and world count it measures
   2. env step with random actions (env steps/s) and its ratio to (1) / decimation,
   3. rollout with the policy in the loop (env steps/s),
   4. full PPO iterations, collection + learning (env steps/s),
-  5. GPU memory per world (device memory in use after building the env, divided by worlds).
+  5. GPU memory per world (warp pool + torch allocations held by the env, divided by worlds).
 It prints one table, writes JSON (card, versions, date) to benchmarks/results/ and a PNG of env
 steps/s against num_envs.
 """
@@ -69,12 +69,13 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
     env_cfg, train_cfg = registry.get_cfgs(task)
     env_cfg.env.num_envs = num_envs
     dev = torch.device(device)
-    free_before = torch.cuda.mem_get_info(dev)[0] if dev.type == "cuda" else 0
+    cuda = dev.type == "cuda"
+    warp_before = wp.get_mempool_used_mem_current(device) if cuda else 0
+    torch_before = torch.cuda.memory_allocated(dev) if cuda else 0
     t0 = time.perf_counter()
     env, _ = registry.make_env(task, SimpleNamespace(device=device, seed=None, headless=True), env_cfg=env_cfg)
     setup_s = time.perf_counter() - t0
     _sync(dev)
-    env_bytes = free_before - torch.cuda.mem_get_info(dev)[0] if dev.type == "cuda" else 0
 
     physics = raw_physics(env, steps * env.cfg.control.decimation)
     env.reset()
@@ -86,7 +87,11 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
         env.step(actions.uniform_(-1.0, 1.0))
         diverged.add_(env.diverged.sum())
 
-    random_step()
+    random_step()  # also captures the step graph
+    _sync(dev)
+    # Bytes the env holds: warp's pool (Model, Data, graphs) plus torch's allocations (env buffers).
+    env_bytes = (wp.get_mempool_used_mem_current(device) - warp_before
+                 + torch.cuda.memory_allocated(dev) - torch_before) if cuda else 0
     env_sps = env.num_envs * steps / _timed(random_step, steps, dev)
 
     runner, _, _ = registry.make_alg_runner(env, task, None, train_cfg=train_cfg, write_logs=False)
