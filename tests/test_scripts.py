@@ -127,3 +127,20 @@ def test_readme_example_registers_and_trains(tmp_path):
     run = next((tmp_path / "logs" / "my_robot").iterdir())
     assert (run / "model_0.pt").is_file()
     assert '"lin_vel_x": [\n        0.0,\n        1.5\n      ]' in (run / "env_cfg.json").read_text()
+
+
+@pytest.mark.parametrize("task", ["anymal_flat", "cubebot"])
+def test_exported_mjcf_opens_in_mujoco_with_the_same_model(task, tmp_path):
+    import mujoco
+
+    from legged_lab.robots.description import build_robot
+    from legged_lab.tasks import registry
+
+    path = tmp_path / f"{task}.xml"
+    run_script("export_mjcf.py", f"--task={task}", f"--output={path}")
+    loaded = mujoco.MjModel.from_xml_path(str(path))
+    cfg, _ = registry.get_cfgs(task)
+    built = build_robot(cfg.asset, cfg.sim, cfg.terrain).model
+    assert (loaded.nbody, loaded.njnt, loaded.nu, loaded.ngeom) == (built.nbody, built.njnt, built.nu, built.ngeom)
+    assert abs(loaded.body_mass.sum() - built.body_mass.sum()) < 1e-4  # MJCF prints 6 significant digits
+    assert loaded.opt.timestep == built.opt.timestep and loaded.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
