@@ -143,4 +143,5 @@ def test_exported_mjcf_opens_in_mujoco_with_the_same_model(task, tmp_path):
     built = build_robot(cfg.asset, cfg.sim, cfg.terrain).model
     assert (loaded.nbody, loaded.njnt, loaded.nu, loaded.ngeom) == (built.nbody, built.njnt, built.nu, built.ngeom)
     assert abs(loaded.body_mass.sum() - built.body_mass.sum()) < 1e-4  # MJCF prints 6 significant digits
-    assert loaded.opt.timestep == built.opt.timestep and loaded.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
+    assert loaded.opt.timestep == pytest.approx(built.opt.timestep, rel=1e-5)
+    assert loaded.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
