@@ -119,6 +119,13 @@ class LeggedRobot(VecEnv):
             self.root_lin_vel_w = torch.zeros(n, 3, device=dev)
             self.root_ang_vel_b = torch.zeros(n, 3, device=dev)
 
+        # Made once here: a torch.tensor(list) on a GPU inside step() would wait for the device.
+        s = self.cfg.init_state
+        self.init_root_pos = torch.tensor(s.pos, dtype=torch.float32, device=dev)
+        rot = torch.tensor(s.rot, dtype=torch.float32, device=dev)
+        self.init_root_quat = rot / torch.norm(rot)
+        self.init_lin_vel = torch.tensor(s.lin_vel, dtype=torch.float32, device=dev)
+        self.init_ang_vel = torch.tensor(s.ang_vel, dtype=torch.float32, device=dev)
         self.gravity_vec = torch.tensor([0.0, 0.0, -1.0], device=dev).repeat(n, 1)
         self.forward_vec = torch.tensor([1.0, 0.0, 0.0], device=dev).repeat(n, 1)
         self.base_quat = self.root_quat.clone()
@@ -364,15 +371,11 @@ class LeggedRobot(VecEnv):
             return
         s, n, dev = self.cfg.init_state, self.num_envs, self.device
         col = mask.unsqueeze(1)
-        pos = torch.tensor(s.pos, dtype=torch.float32, device=dev).expand(n, 3)
-        if s.random_orientation:
-            quat = random_quat(n, dev)
-        else:
-            quat = torch.tensor(s.rot, dtype=torch.float32, device=dev).expand(n, 4)
-            quat = quat / torch.norm(quat, dim=1, keepdim=True)
+        pos = self.init_root_pos.expand(n, 3)
+        quat = random_quat(n, dev) if s.random_orientation else self.init_root_quat.expand(n, 4)
         lo, hi = s.base_vel_range
-        lin = torch.tensor(s.lin_vel, device=dev) + torch.empty(n, 3, device=dev).uniform_(lo, hi)
-        ang = torch.tensor(s.ang_vel, device=dev) + torch.empty(n, 3, device=dev).uniform_(lo, hi)
+        lin = self.init_lin_vel + torch.empty(n, 3, device=dev).uniform_(lo, hi)
+        ang = self.init_ang_vel + torch.empty(n, 3, device=dev).uniform_(lo, hi)
         self.root_pos[:] = torch.where(col, pos, self.root_pos)
         self.root_quat[:] = torch.where(col, quat, self.root_quat)
         self.root_lin_vel_w[:] = torch.where(col, lin, self.root_lin_vel_w)
