@@ -315,7 +315,8 @@ def test_compute_reward_without_clipping(env, monkeypatch):
 def test_termination_is_added_after_clipping(env, monkeypatch):
     # anymal_flat has termination = -0.0 (inactive); give it a scale of -1 (x dt = -0.02).
     monkeypatch.setitem(env.reward_scales, "termination", -0.02)
-    monkeypatch.setitem(env.episode_sums, "termination", torch.zeros(4))
+    termination_sums = env.episode_sum_matrix[:, -1]  # termination's column exists even at scale 0
+    termination_sums.zero_()
     _neutral_state(env)
     env.base_lin_vel[2:4] = T([1, 0, 1])  # worlds 2 and 3: sum -0.01 before clipping
     env.reset_buf[:] = torch.tensor([0, 1, 1, 1])
@@ -323,7 +324,7 @@ def test_termination_is_added_after_clipping(env, monkeypatch):
     env.compute_reward()
     # world 1: 0.03 - 0.02; world 2: clip(-0.01) = 0, then - 0.02; world 3: clip(-0.01) = 0.
     close(env.rew_buf, [0.03, 0.01, -0.02, 0.0], atol=1e-7)
-    close(env.episode_sums["termination"], [0, -0.02, -0.02, 0], atol=1e-7)
+    close(termination_sums, [0, -0.02, -0.02, 0], atol=1e-7)
 
 
 def test_episode_sums_move_to_last_episode_on_reset(env):

@@ -172,10 +172,23 @@ class LeggedRobot(VecEnv):
                 raise ConfigError(f"unknown reward term '{name}' in rewards.scales; known terms: {', '.join(known)}")
         self.reward_names = [k for k in self.reward_scales if k != "termination"]
         self.reward_functions = [getattr(self, f"_reward_{k}") for k in self.reward_names]
-        self.episode_sums = {k: torch.zeros(self.num_envs, device=self.device) for k in self.reward_scales}
-        self.step_rewards = {k: torch.zeros(self.num_envs, device=self.device) for k in self.reward_scales}
+        # One column per term (termination last, kept even at scale 0): a step's terms are combined
+        # in a few batched ops. The dicts hold column views: episode_sums["torques"] is the matrix's.
+        names = self.reward_names + ["termination"]
+        self._reward_scale_vec = torch.tensor([self.reward_scales[k] for k in self.reward_names], device=self.device)
+        shape = (self.num_envs, len(names))
+        self.step_reward_matrix = torch.zeros(shape, device=self.device)
+        self.episode_sum_matrix = torch.zeros(shape, device=self.device)
         # Sums of each env's last finished episode: logging them needs no knowledge of which envs reset.
-        self.last_episode_sums = {k: torch.zeros(self.num_envs, device=self.device) for k in self.reward_scales}
+        self.last_episode_sum_matrix = torch.zeros(shape, device=self.device)
+        self._logged_names = names
+
+        def columns(matrix):  # the terms in use, as in legged_gym
+            return {k: matrix[:, i] for i, k in enumerate(names) if k in self.reward_scales}
+
+        self.step_rewards = columns(self.step_reward_matrix)
+        self.episode_sums = columns(self.episode_sum_matrix)
+        self.last_episode_sums = columns(self.last_episode_sum_matrix)
 
     def _prepare_observations(self) -> None:
         obs_cfg = self.cfg.observations
@@ -312,19 +325,22 @@ class LeggedRobot(VecEnv):
         self.reset_buf[:] = contact | self.time_out_buf | self.diverged
 
     def compute_reward(self) -> None:
-        self.rew_buf.zero_()
-        for name, fn in zip(self.reward_names, self.reward_functions):
-            rew = (fn() * self.reward_scales[name]).masked_fill_(self.diverged, 0.0)
-            self.rew_buf += rew
-            self.episode_sums[name] += rew
-            self.step_rewards[name] = rew
+        """Scaled terms into step_reward_matrix, their sum into rew_buf, and into the episode sums."""
+        n_terms = len(self.reward_functions)
+        if n_terms:
+            terms = torch.stack([fn() for fn in self.reward_functions], dim=1) * self._reward_scale_vec
+            terms.masked_fill_(self.diverged.unsqueeze(1), 0.0)
+            self.step_reward_matrix[:, :n_terms] = terms
+            self.rew_buf[:] = terms.sum(dim=1)
+        else:
+            self.rew_buf.zero_()
         if self.cfg.rewards.only_positive_rewards:
             self.rew_buf.clamp_(min=0.0)
         if "termination" in self.reward_scales:
             rew = self._reward_termination() * self.reward_scales["termination"]
             self.rew_buf += rew
-            self.episode_sums["termination"] += rew
-            self.step_rewards["termination"] = rew
+            self.step_reward_matrix[:, n_terms] = rew
+        self.episode_sum_matrix += self.step_reward_matrix
 
     def reset_idx(self, mask: torch.Tensor) -> None:
         """Reset the worlds where mask is True: joints, root state, commands, buffers, episode logs."""
@@ -345,11 +361,12 @@ class LeggedRobot(VecEnv):
         self.episode_length_buf.masked_fill_(mask, 0)
 
     def _update_logs(self, mask: torch.Tensor) -> None:
-        log = {}
-        for key, total in self.episode_sums.items():
-            self.last_episode_sums[key][:] = torch.where(mask, total, self.last_episode_sums[key])
-            total.masked_fill_(mask, 0.0)
-            log[f"Episode_Reward/{key}"] = self.last_episode_sums[key].mean() / self.max_episode_length_s
+        col = mask.unsqueeze(1)
+        self.last_episode_sum_matrix[:] = torch.where(col, self.episode_sum_matrix, self.last_episode_sum_matrix)
+        self.episode_sum_matrix.masked_fill_(col, 0.0)
+        means = self.last_episode_sum_matrix.mean(dim=0) / self.max_episode_length_s
+        log = {f"Episode_Reward/{key}": means[i] for i, key in enumerate(self._logged_names)
+               if key in self.reward_scales}
         log["Episode/time_outs"] = self.time_out_buf.float().mean()
         log["Sim/diverged_worlds"] = self.diverged.float().sum()
         self.extras["log"] = log
