@@ -20,9 +20,9 @@ from legged_lab.utils.cli import build_parser, parse_args, run_or_exit  # noqa: 
 from legged_lab.utils.plots import plot_traces  # noqa: E402
 
 
-def prepare_play_cfg(env_cfg) -> None:
-    """legged_gym's play settings: few envs, no noise, no pushes, no friction randomization."""
-    env_cfg.env.num_envs = min(env_cfg.env.num_envs, 16)
+def prepare_play_cfg(env_cfg, num_envs: int | None = None) -> None:
+    """legged_gym's play settings: few envs (16 unless asked), no noise, pushes or randomization."""
+    env_cfg.env.num_envs = num_envs or min(env_cfg.env.num_envs, 16)
     env_cfg.noise.add_noise = False
     env_cfg.domain_rand.push_robots = False
     env_cfg.domain_rand.randomize_friction = False
@@ -30,9 +30,7 @@ def prepare_play_cfg(env_cfg) -> None:
 
 
 def play(args) -> None:
-    user_num_envs = args.num_envs
-    trained = load_trained(args, prepare_env_cfg=lambda cfg: (prepare_play_cfg(cfg), user_num_envs and
-                                                              setattr(cfg.env, "num_envs", user_num_envs)))
+    trained = load_trained(args, prepare_env_cfg=lambda cfg: prepare_play_cfg(cfg, args.num_envs))
     env, runner, policy = trained.env, trained.runner, trained.policy
     it = trained.checkpoint.stem.split("_")[1]
     out = trained.run_dir
