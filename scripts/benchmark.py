@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import subprocess
 import time
 from datetime import datetime
 from pathlib import Path
@@ -177,8 +178,10 @@ def main() -> None:
     out.mkdir(parents=True, exist_ok=True)
     stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
     slug = card.replace(" ", "_").replace("/", "_")
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                            cwd=Path(__file__).resolve().parent).stdout.strip() or "unknown"
     payload = {
-        "date": stamp, "card": card, "device": device,
+        "date": stamp, "card": card, "device": device, "commit": commit,
         "versions": {"mujoco": mujoco.__version__, "mujoco_warp": mjw.__version__, "warp": wp.__version__,
                      "torch": torch.__version__},
         "command": "python scripts/benchmark.py " + " ".join(
