@@ -50,13 +50,17 @@ case "$1" in
       --tags Episode_Reward/corner_height Episode_Reward/wheel_speed 2>&1 | tail -1
     tar czf "$OUT/study_runs.tgz" --exclude='*.pt' -C /tmp/logs $(cd /tmp/logs && ls -d cubebot_penalty_*) ;;
   seeds)
-    # Seed spread of the 300-iteration ANYmal target: three seeds side by side on one GPU.
+    # Seed spread of the 300-iteration ANYmal target (three seeds), plus seed 1 with PhysX-style
+    # friction averaging, side by side on one GPU.
     for seed in ${2:-1 2 3}; do
       timeout 540 python scripts/train.py --task=anymal_flat --headless --log_root /tmp/logs --seed "$seed" \
         --run_name "seed$seed" 2>&1 | quiet > "$OUT/anymal_seed$seed.log" &
     done
+    timeout 540 python scripts/train.py --task=anymal_flat --headless --log_root /tmp/logs --seed 1 \
+      --run_name seed1_frictionavg --set domain_rand.friction_average_with_ground=True 2>&1 \
+      | quiet > "$OUT/anymal_seed1_frictionavg.log" &
     wait
-    runs=""; for d in /tmp/logs/flat_anymal_c/*seed*/; do runs="$runs $(basename "$d")=$d"; done
+    runs=""; for d in /tmp/logs/flat_anymal_c/*seed*/; do runs="$runs $(basename "$d" | sed 's/.*_seed/seed/')=$d"; done
     python scripts/plot_training.py $runs -o "$OUT/anymal_seeds.png" \
       --tags Episode_Reward/tracking_lin_vel Train/mean_episode_length 2>&1 | grep -E "^\[|tracking_lin_vel \(last|iterations:" ;;
   all)
