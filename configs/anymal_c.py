@@ -1,4 +1,4 @@
-"""ANYmal C (ANYbotics) on flat ground: legged_gym's anymal_c_flat task."""
+"""ANYmal C (ANYbotics): legged_gym's anymal_c_flat task and its rough-terrain anymal_c_rough task."""
 
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.envs.base.legged_robot_config import LeggedRobotCfg, LeggedRobotCfgPPO
@@ -66,3 +66,46 @@ class AnymalCFlatCfgPPO(LeggedRobotCfgPPO):
 
 
 register("anymal_flat", LeggedRobot, AnymalCFlatCfg, AnymalCFlatCfgPPO, aliases=("anymal_c_flat",))
+
+
+class AnymalCRoughCfg(AnymalCFlatCfg):
+    """legged_gym's AnymalCRoughCfg: curriculum terrain, height scan, base-config commands and rewards."""
+
+    class terrain(AnymalCFlatCfg.terrain):
+        mesh_type = "heightfield"
+        curriculum = True
+
+    class observations(AnymalCFlatCfg.observations):
+        policy = AnymalCFlatCfg.observations.policy + ["height_scan"]  # 48 + 187
+        critic = AnymalCFlatCfg.observations.critic + ["height_scan"]
+
+    class commands(LeggedRobotCfg.commands):
+        heading_command = True
+        resampling_time = 10.0
+
+    class domain_rand(AnymalCFlatCfg.domain_rand):
+        friction_range = [0.5, 1.25]
+        randomize_base_mass = True
+        added_mass_range = [-5.0, 5.0]
+
+    class rewards(AnymalCFlatCfg.rewards):
+        base_height_target = 0.5
+        max_contact_force = 500.0
+
+        class scales(LeggedRobotCfg.rewards.scales):
+            pass
+
+
+class AnymalCRoughCfgPPO(LeggedRobotCfgPPO):
+    class runner(LeggedRobotCfgPPO.runner):
+        experiment_name = "rough_anymal_c"
+        max_iterations = 1500
+
+    class actor(LeggedRobotCfgPPO.actor):
+        hidden_dims = [512, 256, 128]
+
+    class critic(LeggedRobotCfgPPO.critic):
+        hidden_dims = [512, 256, 128]
+
+
+register("anymal_rough", LeggedRobot, AnymalCRoughCfg, AnymalCRoughCfgPPO, aliases=("anymal_c_rough",))

@@ -42,6 +42,7 @@ class RobotModel:
     model: mujoco.MjModel
     joints: JointInfo
     body_names: list[str]
+    terrain: object = None  # legged_lab.terrains.Terrain when terrain.mesh_type == "heightfield"
 
 
 def resolve_path(path: str) -> Path:
@@ -118,7 +119,7 @@ def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -
         root.add_freejoint(name="root")
 
     _configure_collisions(spec, asset_cfg.self_collisions)
-    _add_scene(spec, terrain_cfg)
+    terrain = _add_scene(spec, terrain_cfg)
     _add_camera(spec, root, camera_distance)
 
     # Actuated joints in model (tree) order, each driven by one torque motor; the PD law lives in
@@ -169,7 +170,7 @@ def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -
         effort=np.array(effort, dtype=np.float64),
     )
     body_names = [model.body(i).name for i in range(model.nbody)]
-    return RobotModel(spec=spec, model=model, joints=joints, body_names=body_names)
+    return RobotModel(spec=spec, model=model, joints=joints, body_names=body_names, terrain=terrain)
 
 
 def _configure_collisions(spec: mujoco.MjSpec, self_collisions: bool) -> None:
@@ -182,7 +183,8 @@ def _configure_collisions(spec: mujoco.MjSpec, self_collisions: bool) -> None:
         geom.condim = 3
 
 
-def _add_scene(spec: mujoco.MjSpec, terrain_cfg) -> None:
+def _add_scene(spec: mujoco.MjSpec, terrain_cfg):
+    """Textures, light and the ground: a plane, or a heightfield (returns its Terrain) for mesh_type "heightfield"."""
     spec.add_texture(
         name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
         rgb1=[0.2, 0.3, 0.4], rgb2=[0.1, 0.2, 0.3], width=512, height=512, mark=mujoco.mjtMark.mjMARK_EDGE,
@@ -194,12 +196,47 @@ def _add_scene(spec: mujoco.MjSpec, terrain_cfg) -> None:
     )
     grid = spec.add_material(name="grid", texrepeat=[1, 1], texuniform=True, reflectance=0.1)
     grid.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
-    spec.worldbody.add_geom(
-        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], material="grid",
-        friction=[terrain_cfg.static_friction, 0.005, 0.0001], contype=0, conaffinity=1, condim=3,
-    )
+    terrain = None
+    if getattr(terrain_cfg, "mesh_type", "plane") == "heightfield":
+        terrain = _add_heightfield(spec, terrain_cfg)
+    else:
+        spec.worldbody.add_geom(
+            name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], material="grid",
+            friction=[terrain_cfg.static_friction, 0.005, 0.0001], contype=0, conaffinity=1, condim=3,
+        )
     spec.worldbody.add_light(pos=[0, 0, 4], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
                               diffuse=[0.7, 0.7, 0.7])
+    return terrain
+
+
+def _add_heightfield(spec: mujoco.MjSpec, terrain_cfg):
+    """The generated terrain as a MuJoCo hfield geom named "floor".
+
+    MuJoCo's surface height is ``geom_z + data * size[2]`` with data in [0, 1] (the compiler
+    normalises the elevation data to that range), over a grid centred on the geom: row r at
+    ``y = -size[1] + r * 2 size[1] / (nrow - 1)``, column c likewise along x. Our Terrain stores its
+    heights in that order, so the data is the height grid rescaled.
+    """
+    from legged_lab.terrains import generate_terrain
+
+    terrain = generate_terrain(terrain_cfg)
+    heights = terrain.heights
+    lo, hi = float(heights.min()), float(heights.max())
+    span = hi - lo
+    nrow, ncol = heights.shape
+    sx, sy = terrain.size_xy
+    if span > 0:
+        data = ((heights - lo) / span).ravel()
+    else:  # flat: all-zero data (the compiler cannot normalise a constant field)
+        span, data = 1.0, np.zeros(heights.size)
+    hfield = spec.add_hfield(name="terrain", size=[sx / 2, sy / 2, span, terrain_cfg.base_depth], nrow=nrow, ncol=ncol)
+    hfield.userdata = data.astype(np.float32)
+    cx, cy = terrain.center
+    spec.worldbody.add_geom(
+        name="floor", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain", pos=[cx, cy, lo], material="grid",
+        friction=[terrain_cfg.static_friction, 0.005, 0.0001], contype=0, conaffinity=1, condim=3,
+    )
+    return terrain
 
 
 def _add_camera(spec: mujoco.MjSpec, root, distance: float) -> None:

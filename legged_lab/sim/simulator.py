@@ -93,7 +93,8 @@ def contact_capacity(model: mujoco.MjModel, self_collisions: bool) -> tuple[int,
     """Per-world contact and constraint capacities sized from the model.
 
     Every robot collision geom may touch the floor at once (a fallen robot): spheres make one
-    contact with a plane, capsules two, boxes and cylinders up to four. Self-collisions add pairs.
+    contact with a plane, capsules two, boxes and cylinders up to four; on a heightfield every geom
+    may make four. Self-collisions add pairs.
     """
     per_type = {
         int(mujoco.mjtGeom.mjGEOM_SPHERE): 1, int(mujoco.mjtGeom.mjGEOM_CAPSULE): 2,
@@ -103,6 +104,8 @@ def contact_capacity(model: mujoco.MjModel, self_collisions: bool) -> tuple[int,
     colliding = [g for g in range(model.ngeom) if model.geom_contype[g] or model.geom_conaffinity[g]]
     robot = [g for g in colliding if model.geom_bodyid[g] != 0]
     ncon = sum(per_type.get(int(model.geom_type[g]), 4) for g in robot)
+    if model.nhfield:  # heightfields collide through the convex path: up to 4 contacts per pair
+        ncon = max(ncon, 4 * len(robot))
     if self_collisions:
         ncon += 4 * len(robot)
     ncon = max(ncon, 4)
@@ -149,7 +152,15 @@ class Simulator:
         self.njmax = njmax or auto_njmax
 
         mjd = mujoco.MjData(model)
-        mujoco.mj_forward(model, mjd)
+        if model.nhfield:
+            # At qpos0 the robot may sit inside the terrain, with more hfield contacts than the
+            # buffers hold; the initial data needs none (the env resets every world first).
+            flags = model.opt.disableflags
+            model.opt.disableflags = flags | int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+            mujoco.mj_forward(model, mjd)
+            model.opt.disableflags = flags
+        else:
+            mujoco.mj_forward(model, mjd)
         with wp.ScopedDevice(self.wp_device):
             self.m = mjw.put_model(model, batch_sizes={f: num_worlds for f in randomized_fields})
             # cfrc_ext (per-body contact force) is only filled when this is on.

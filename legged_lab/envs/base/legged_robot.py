@@ -20,8 +20,9 @@ from tensordict import TensorDict
 from legged_lab.envs.base.legged_robot_config import LeggedRobotCfg
 from legged_lab.robots.description import build_robot
 from legged_lab.sim.simulator import Simulator
+from legged_lab.terrains import HeightLookup
 from legged_lab.utils.config import ConfigError, class_to_dict
-from legged_lab.utils.math import quat_rotate, quat_rotate_inverse, random_quat, wrap_to_pi
+from legged_lab.utils.math import quat_rotate, quat_rotate_inverse, random_quat, wrap_to_pi, yaw_from_quat
 
 
 def _match_by_name(names: list[str], table: dict, what: str, required: bool) -> np.ndarray:
@@ -58,6 +59,8 @@ class LeggedRobot(VecEnv):
 
         self.robot = build_robot(cfg.asset, cfg.sim, cfg.terrain, cfg.viewer.camera_distance)
         self.mj_model = self.robot.model
+        self.terrain = self.robot.terrain  # a Terrain for mesh_type "heightfield", else None
+        self.heightfield = cfg.terrain.mesh_type == "heightfield"
         self.floating_base = not cfg.asset.fix_base_link
         self._init_joints()
         randomized = []
@@ -76,6 +79,7 @@ class LeggedRobot(VecEnv):
         self._prepare_observations()
         self._randomize_model()
         self.reset()
+        self._curriculum_ready = True  # the first reset places robots; later ones update the curriculum
 
     # ---------------------------------------------------------------------------------------------
     # set-up
@@ -161,6 +165,26 @@ class LeggedRobot(VecEnv):
         self.friction_coeffs = torch.full((n, 1), self.cfg.terrain.static_friction, device=dev)
         self.added_mass = torch.zeros(n, 1, device=dev)
         self.extras: dict = {"log": {}, "time_outs": self.time_out_buf}
+        self._init_terrain_buffers()
+
+    def _init_terrain_buffers(self) -> None:
+        """Height scan points, and on a heightfield the tiles, levels and origins of every world."""
+        n, dev, t = self.num_envs, self.device, self.cfg.terrain
+        self._curriculum_ready = False
+        gx, gy = torch.meshgrid(torch.tensor(t.measured_points_x, device=dev),
+                                torch.tensor(t.measured_points_y, device=dev), indexing="ij")
+        self.height_points = torch.stack((gx.flatten(), gy.flatten()), dim=1)  # (P, 2) base frame
+        self.measured_heights = torch.zeros(n, self.height_points.shape[0], device=dev)
+        if not self.heightfield:
+            return
+        self.height_lookup = HeightLookup(self.terrain, dev)
+        # legged_gym's _get_env_origins: a random level up to max_init_terrain_level, types spread over envs.
+        self.terrain_origins = torch.tensor(self.terrain.env_origins, dtype=torch.float32, device=dev)
+        self.max_terrain_level = t.num_rows
+        max_init = min(t.max_init_terrain_level, t.num_rows - 1) if t.curriculum else t.num_rows - 1
+        self.terrain_levels = torch.randint(0, max_init + 1, (n,), device=dev)
+        self.terrain_types = torch.div(torch.arange(n, device=dev), n / t.num_cols, rounding_mode="floor").long()
+        self.env_origins = self.terrain_origins[self.terrain_levels, self.terrain_types].clone()
 
     def _prepare_reward_function(self) -> None:
         """Collect _reward_<name> for every non-zero scale; scales are multiplied by dt once here."""
@@ -216,6 +240,7 @@ class LeggedRobot(VecEnv):
             "projected_gravity": ns.gravity,
             "dof_pos": ns.dof_pos * os.dof_pos,
             "dof_vel": ns.dof_vel * os.dof_vel,
+            "height_scan": ns.height_measurements * os.height_measurements,
         }
 
     def _randomize_model(self) -> None:
@@ -288,6 +313,8 @@ class LeggedRobot(VecEnv):
             self.sim.check_overflow()
 
     def _post_physics_step_callback(self) -> None:
+        if self.heightfield:
+            self._measure_heights()
         resample = (self.episode_length_buf % self.resampling_interval) == 0
         self._resample_commands(resample)
         if self.cfg.commands.heading_command:
@@ -347,6 +374,8 @@ class LeggedRobot(VecEnv):
         if self.device.type == "cpu" and not bool(mask.any()):
             self._update_logs(mask)
             return
+        if self.heightfield and self.cfg.terrain.curriculum and self._curriculum_ready:
+            self._update_terrain_curriculum(mask)  # reads where the robots got to: before the reset
         self.sim.reset(mask)
         self._reset_dofs(mask)
         self._reset_root_states(mask)
@@ -369,6 +398,8 @@ class LeggedRobot(VecEnv):
                if key in self.reward_scales}
         log["Episode/time_outs"] = self.time_out_buf.float().mean()
         log["Sim/diverged_worlds"] = self.diverged.float().sum()
+        if self.heightfield:
+            log["Episode/terrain_level"] = self.terrain_levels.float().mean()
         self.extras["log"] = log
         self.extras["time_outs"] = self.time_out_buf
 
@@ -389,6 +420,10 @@ class LeggedRobot(VecEnv):
         s, n, dev = self.cfg.init_state, self.num_envs, self.device
         col = mask.unsqueeze(1)
         pos = self.init_root_pos.expand(n, 3)
+        if self.heightfield:  # on the world's tile, at a random spot of its platform
+            pos = pos + self.env_origins
+            r = self.cfg.terrain.spawn_xy_range
+            pos[:, :2] += torch.empty(n, 2, device=dev).uniform_(-r, r)
         quat = random_quat(n, dev) if s.random_orientation else self.init_root_quat.expand(n, 4)
         lo, hi = s.base_vel_range
         lin = self.init_lin_vel + torch.empty(n, 3, device=dev).uniform_(lo, hi)
@@ -397,6 +432,31 @@ class LeggedRobot(VecEnv):
         self.root_quat[:] = torch.where(col, quat, self.root_quat)
         self.root_lin_vel_w[:] = torch.where(col, lin, self.root_lin_vel_w)
         self.root_ang_vel_b[:] = torch.where(col, ang, self.root_ang_vel_b)
+
+    def _update_terrain_curriculum(self, mask: torch.Tensor) -> None:
+        """legged_gym's terrain curriculum for the worlds in ``mask``: up a level after walking out of
+        the tile's half-length, down after walking less than half the commanded distance; levels past
+        the hardest restart at a random level."""
+        distance = torch.norm(self.root_pos[:, :2] - self.env_origins[:, :2], dim=1)
+        move_up = distance > self.cfg.terrain.terrain_length / 2
+        commanded = torch.norm(self.commands[:, :2], dim=1) * self.max_episode_length_s * 0.5
+        move_down = (distance < commanded) & ~move_up
+        levels = self.terrain_levels + move_up.long() - move_down.long()
+        levels = torch.where(levels >= self.max_terrain_level,
+                             torch.randint_like(levels, self.max_terrain_level), levels.clamp(min=0))
+        self.terrain_levels[:] = torch.where(mask, levels, self.terrain_levels)
+        self.env_origins[:] = self.terrain_origins[self.terrain_levels, self.terrain_types]
+
+    def _measure_heights(self) -> torch.Tensor:
+        """Terrain height under every scan point (legged_gym's _get_heights); zeros on a plane."""
+        if not self.heightfield:
+            return self.measured_heights
+        yaw = yaw_from_quat(self.root_quat)
+        cos, sin = torch.cos(yaw).unsqueeze(1), torch.sin(yaw).unsqueeze(1)
+        px, py = self.height_points[:, 0], self.height_points[:, 1]
+        xy = torch.stack((cos * px - sin * py, sin * px + cos * py), dim=-1) + self.root_pos[:, None, :2]
+        self.measured_heights[:] = self.height_lookup(xy)
+        return self.measured_heights
 
     def compute_observations(self) -> None:
         clip = self.cfg.normalization.clip_observations
@@ -465,6 +525,11 @@ class LeggedRobot(VecEnv):
     def _obs_base_height(self):
         return self.root_pos[:, 2:3]
 
+    def _obs_height_scan(self):
+        heights = self._measure_heights()
+        scan = torch.clip(self.root_pos[:, 2:3] - 0.5 - heights, -1.0, 1.0)
+        return scan * self.cfg.normalization.obs_scales.height_measurements
+
     # ---------------------------------------------------------------------------------------------
     # reward terms (unscaled; legged_gym's definitions)
     def _reward_lin_vel_z(self):
@@ -477,6 +542,9 @@ class LeggedRobot(VecEnv):
         return torch.sum(torch.square(self.projected_gravity[:, :2]), dim=1)
 
     def _reward_base_height(self):
+        if self.heightfield:
+            height = torch.mean(self.root_pos[:, 2:3] - self.measured_heights, dim=1)
+            return torch.square(height - self.cfg.rewards.base_height_target)
         return torch.square(self.root_pos[:, 2] - self.cfg.rewards.base_height_target)
 
     def _reward_torques(self):

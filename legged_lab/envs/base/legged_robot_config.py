@@ -23,8 +23,26 @@ class LeggedRobotCfg(BaseConfig):
         critic = ["base_lin_vel", "base_ang_vel", "projected_gravity", "commands", "dof_pos", "dof_vel", "actions"]
 
     class terrain:
-        mesh_type = "plane"
+        mesh_type = "plane"  # "plane" or "heightfield" (legged_lab.terrains: legged_gym's curriculum terrain)
         static_friction = 1.0
+        # heightfield only:
+        horizontal_scale = 0.1  # m between grid vertices
+        border_size = 25.0  # m of flat ground around the tiles
+        base_depth = 1.0  # m of solid below the lowest point (MuJoCo hfield size[3])
+        seed = 0  # terrain generator seed
+        curriculum = True  # start at low levels and move up or down by the distance walked
+        max_init_terrain_level = 5  # starting curriculum level (0..this)
+        terrain_length = 8.0  # m, one tile along x (a difficulty level)
+        terrain_width = 8.0  # m, one tile along y (a terrain type)
+        num_rows = 10  # difficulty levels
+        num_cols = 20  # terrain types
+        # smooth slope, rough slope, stairs up, stairs down, discrete obstacles
+        terrain_proportions = [0.1, 0.1, 0.35, 0.25, 0.2]
+        platform_size = 3.0  # m, flat square at every tile centre where robots spawn
+        spawn_xy_range = 1.0  # resets put the root at the tile origin + U(-range, range) in x and y
+        # Height scan points (base frame, rotated by yaw only): legged_gym's 17 x 11 grid.
+        measured_points_x = [-0.8, -0.7, -0.6, -0.5, -0.4, -0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8]
+        measured_points_y = [-0.5, -0.4, -0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
 
     class commands:
         num_commands = 4  # lin_vel_x, lin_vel_y, ang_vel_yaw, heading (heading mode turns it into yaw rate)
@@ -116,6 +134,7 @@ class LeggedRobotCfg(BaseConfig):
             ang_vel = 0.25
             dof_pos = 1.0
             dof_vel = 0.05
+            height_measurements = 5.0
 
         clip_observations = 100.0
         clip_actions = 100.0
@@ -130,6 +149,7 @@ class LeggedRobotCfg(BaseConfig):
             lin_vel = 0.1
             ang_vel = 0.2
             gravity = 0.05
+            height_measurements = 0.1
 
     class viewer:
         camera = "track"
