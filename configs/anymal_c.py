@@ -85,11 +85,8 @@ class AnymalCRoughCfg(AnymalCFlatCfg):
 
     class domain_rand(AnymalCFlatCfg.domain_rand):
         friction_range = [0.5, 1.25]
-        randomize_base_mass = True
-        added_mass_range = [-5.0, 5.0]
 
     class rewards(AnymalCFlatCfg.rewards):
-        base_height_target = 0.5
         max_contact_force = 500.0
 
         class scales(LeggedRobotCfg.rewards.scales):

@@ -15,6 +15,16 @@ from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.tasks import registry
 from legged_lab.utils.config import set_by_path
 
+def make_deterministic(env_cfg) -> None:
+    """No randomization, pushes or noise; resets to the exact default pose at rest."""
+    env_cfg.domain_rand.randomize_friction = False
+    env_cfg.domain_rand.randomize_base_mass = False
+    env_cfg.domain_rand.push_robots = False
+    env_cfg.init_state.joint_pos_scale_range = [1.0, 1.0]
+    env_cfg.init_state.base_vel_range = [0.0, 0.0]
+    env_cfg.noise.add_noise = False
+
+
 def anymal_cfg(num_envs: int = 4, **overrides):
     """The anymal_flat env config without randomization or noise.
 
@@ -22,12 +32,7 @@ def anymal_cfg(num_envs: int = 4, **overrides):
     """
     env_cfg, _ = registry.get_cfgs("anymal_flat")
     env_cfg.env.num_envs = num_envs
-    env_cfg.domain_rand.randomize_friction = False
-    env_cfg.domain_rand.randomize_base_mass = False
-    env_cfg.domain_rand.push_robots = False
-    env_cfg.init_state.joint_pos_scale_range = [1.0, 1.0]
-    env_cfg.init_state.base_vel_range = [0.0, 0.0]
-    env_cfg.noise.add_noise = False
+    make_deterministic(env_cfg)
     for key, value in overrides.items():
         set_by_path(env_cfg, key.replace("__", "."), value)
     return env_cfg

@@ -12,6 +12,8 @@ from legged_lab.robots.description import build_robot
 from legged_lab.tasks import registry
 from legged_lab.terrains import HeightLookup, Terrain, generate_terrain
 
+from conftest import make_deterministic
+
 
 def rough_cfg(num_envs: int = 4):
     """A small, deterministic anymal_rough config: 3 levels x 5 types, 2 m border, no randomization."""
@@ -20,12 +22,7 @@ def rough_cfg(num_envs: int = 4):
     t = cfg.terrain
     t.num_rows, t.num_cols, t.border_size = 3, 5, 2.0
     t.spawn_xy_range = 0.0
-    cfg.domain_rand.randomize_friction = False
-    cfg.domain_rand.randomize_base_mass = False
-    cfg.domain_rand.push_robots = False
-    cfg.init_state.joint_pos_scale_range = [1.0, 1.0]
-    cfg.init_state.base_vel_range = [0.0, 0.0]
-    cfg.noise.add_noise = False
+    make_deterministic(cfg)
     return cfg
 
 
@@ -52,7 +49,7 @@ def test_generator_is_deterministic_and_shaped(terrain_cfg):
         assert not np.array_equal(generate_terrain(terrain_cfg).heights, a.heights)  # obstacles and noise move
     finally:
         terrain_cfg.seed -= 1
-    hs, c = terrain_cfg.horizontal_scale, terrain_cfg
+    c = terrain_cfg
     assert a.heights.shape == (c.num_cols * 80 + 2 * 20, c.num_rows * 80 + 2 * 20)
     assert a.env_origins.shape == (c.num_rows, c.num_cols, 3)
     np.testing.assert_allclose(a.env_origins[2, 3, :2], [2.5 * c.terrain_length, 3.5 * c.terrain_width])
