@@ -123,9 +123,6 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
         "setup_s": setup_s, "nconmax": env.sim.nconmax, "njmax": env.sim.njmax,
         "diverged_world_steps": float(diverged), "overflowed_worlds": int(env.sim.overflowed_worlds()),
     }
-    del runner, env
-    if dev.type == "cuda":
-        torch.cuda.empty_cache()
     return result
 
 
@@ -166,6 +163,8 @@ def main() -> None:
         for n in args.num_envs:
             print(f"benchmarking {task} with {n} envs on {card} ...", flush=True)
             results.append(benchmark_one(task, n, device, args.steps, args.iterations))
+            if device.startswith("cuda"):
+                torch.cuda.empty_cache()  # the last env is gone with benchmark_one's frame
     header = (f"{'task':<14}{'envs':>7}{'physics/s':>12}{'ceiling/s':>12}{'env step/s':>12}{'ratio':>7}"
               f"{'rollout/s':>12}{'train/s':>12}{'MB/world':>10}{'diverged':>9}")
     lines = [header]

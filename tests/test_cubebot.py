@@ -9,7 +9,6 @@ other way. Every test sets the state it needs itself, so their order does not ma
 
 from __future__ import annotations
 
-import math
 
 import mujoco
 import numpy as np
