@@ -10,6 +10,11 @@ For each task and world count it measures
   5. GPU memory per world (warp pool + torch allocations held by the env, divided by worlds).
 It prints one table, writes JSON (card, versions, date) to benchmarks/results/ and a PNG of env
 steps/s against num_envs.
+
+``--profile`` adds where an env step's time goes (CUDA kernel time of physics vs torch ops, against
+the step's wall time: a wall time well above the kernel time means the host's launches are the
+bottleneck). ``--set`` applies config overrides (e.g. ``sim.iterations=4``) and ``--stages physics``
+measures only (1), for quick A/B runs of simulator settings.
 """
 
 from __future__ import annotations
@@ -29,9 +34,11 @@ import torch
 import warp as wp
 
 from legged_lab.tasks import registry
+from legged_lab.utils.config import apply_overrides
 from legged_lab.utils.plots import pyplot
 
 RESULTS_DIR = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+STAGES = ("physics", "env", "rollout", "train")
 
 
 def _sync(device: torch.device) -> None:
@@ -66,8 +73,37 @@ def raw_physics(env, steps: int) -> float:
     return env.num_envs * steps / elapsed
 
 
-def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations: int) -> dict:
+def kernel_time_split(fn, steps: int) -> dict:
+    """CUDA kernel time per call of fn, split into warp kernels (physics, PD) and torch's, by the profiler."""
+    from torch.profiler import ProfilerActivity, profile
+
+    activities = [ProfilerActivity.CPU] + ([ProfilerActivity.CUDA] if torch.cuda.is_available() else [])
+    fn()
+    with profile(activities=activities) as prof:
+        for _ in range(steps):
+            fn()
+        if torch.cuda.is_available():
+            torch.cuda.synchronize()
+    warp_us = torch_us = 0.0
+    launches = 0
+    for event in prof.key_averages():
+        device_us = getattr(event, "self_device_time_total", 0.0) or 0.0
+        if event.device_type != torch.autograd.DeviceType.CUDA or device_us <= 0:
+            continue
+        # Warp names its kernels after the Python function plus "_cuda_kernel_forward".
+        if "_cuda_kernel_" in event.key:
+            warp_us += device_us
+        else:
+            torch_us += device_us
+            launches += event.count
+    return {"warp_kernel_ms": warp_us / steps / 1e3, "torch_kernel_ms": torch_us / steps / 1e3,
+            "torch_kernels": launches / steps}
+
+
+def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations: int,
+                  overrides: list[str] = (), stages: tuple[str, ...] = STAGES, profile: bool = False) -> dict:
     env_cfg, train_cfg = registry.get_cfgs(task)
+    apply_overrides(env_cfg, train_cfg, list(overrides))
     env_cfg.env.num_envs = num_envs
     dev = torch.device(device)
     cuda = dev.type == "cuda"
@@ -78,10 +114,17 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
     setup_s = time.perf_counter() - t0
     _sync(dev)
 
-    physics = raw_physics(env, steps * env.cfg.control.decimation)
+    decimation = env.cfg.control.decimation
+    physics = raw_physics(env, steps * decimation)
+    result = {
+        "task": task, "num_envs": num_envs, "decimation": decimation, "overrides": list(overrides),
+        "physics_steps_per_s": physics, "ceiling_env_steps_per_s": physics / decimation,
+        "setup_s": setup_s, "nconmax": env.sim.nconmax, "njmax": env.sim.njmax,
+    }
+    if stages == ("physics",):
+        return result
     env.reset()
     actions = torch.empty(env.num_envs, env.num_actions, device=dev)
-
     diverged = torch.zeros((), device=dev)
 
     def random_step():
@@ -93,36 +136,44 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
     # Bytes the env holds: warp's pool (Model, Data, graphs) plus torch's allocations (env buffers).
     env_bytes = (wp.get_mempool_used_mem_current(device) - warp_before
                  + torch.cuda.memory_allocated(dev) - torch_before) if cuda else 0
-    env_sps = env.num_envs * steps / _timed(random_step, steps, dev)
+    env_step_s = _timed(random_step, steps, dev) / steps
+    result.update({
+        "env_steps_per_s": env.num_envs / env_step_s, "env_to_ceiling": env.num_envs / env_step_s / (physics / decimation),
+        "env_step_ms": env_step_s * 1e3, "env_memory_bytes_per_world": env_bytes / num_envs,
+    })
+    if profile:
+        try:
+            result.update(kernel_time_split(random_step, min(steps, 50)))
+        except RuntimeError as exc:  # e.g. no profiling rights on the GPU (CUPTI)
+            print(f"profile skipped: {exc}")
+    if "rollout" in stages or "train" in stages:
+        runner, _, _ = registry.make_alg_runner(env, task, None, train_cfg=train_cfg, write_logs=False)
+        obs = env.get_observations()
+        state = {"obs": obs}
 
-    runner, _, _ = registry.make_alg_runner(env, task, None, train_cfg=train_cfg, write_logs=False)
-    obs = env.get_observations()
-    state = {"obs": obs}
+        def policy_step():
+            with torch.inference_mode():
+                state["obs"], _, _, _ = env.step(runner.alg.act(state["obs"]))
+            diverged.add_(env.diverged.sum())
 
-    def policy_step():
-        with torch.inference_mode():
-            state["obs"], _, _, _ = env.step(runner.alg.act(state["obs"]))
-        diverged.add_(env.diverged.sum())
-
-    policy_step()
-    rollout_sps = env.num_envs * steps / _timed(policy_step, steps, dev)
-
-    runner.learn(1)  # warm-up iteration
-    _sync(dev)
-    start = time.perf_counter()
-    runner.learn(iterations)
-    _sync(dev)
-    train_time = time.perf_counter() - start
-    train_sps = iterations * train_cfg.runner.num_steps_per_env * env.num_envs / train_time
-    result = {
-        "task": task, "num_envs": num_envs, "decimation": env.cfg.control.decimation,
-        "physics_steps_per_s": physics, "ceiling_env_steps_per_s": physics / env.cfg.control.decimation,
-        "env_steps_per_s": env_sps, "env_to_ceiling": env_sps / (physics / env.cfg.control.decimation),
-        "rollout_steps_per_s": rollout_sps, "train_steps_per_s": train_sps,
-        "train_iteration_s": train_time / iterations, "env_memory_bytes_per_world": env_bytes / num_envs,
-        "setup_s": setup_s, "nconmax": env.sim.nconmax, "njmax": env.sim.njmax,
-        "diverged_world_steps": float(diverged), "overflowed_worlds": int(env.sim.overflowed_worlds()),
-    }
+        policy_step()
+        rollout_step_s = _timed(policy_step, steps, dev) / steps
+        result["rollout_steps_per_s"] = env.num_envs / rollout_step_s
+    if "train" in stages:
+        runner.learn(1)  # warm-up iteration
+        _sync(dev)
+        start = time.perf_counter()
+        runner.learn(iterations)
+        _sync(dev)
+        iteration_s = (time.perf_counter() - start) / iterations
+        collection_s = train_cfg.runner.num_steps_per_env * rollout_step_s
+        result.update({
+            "train_steps_per_s": train_cfg.runner.num_steps_per_env * env.num_envs / iteration_s,
+            "train_iteration_s": iteration_s,
+            # The rest of an iteration after collecting its steps: PPO's update (and the storage work).
+            "learn_s_estimate": max(iteration_s - collection_s, 0.0),
+        })
+    result.update({"diverged_world_steps": float(diverged), "overflowed_worlds": int(env.sim.overflowed_worlds())})
     return result
 
 
@@ -132,8 +183,10 @@ def plot_results(results: list[dict], path: Path, card: str) -> None:
     for task in dict.fromkeys(r["task"] for r in results):
         rows = sorted((r for r in results if r["task"] == task), key=lambda r: r["num_envs"])
         n = [r["num_envs"] for r in rows]
-        ax.plot(n, [r["env_steps_per_s"] for r in rows], "o-", label=f"{task}: env step")
-        ax.plot(n, [r["train_steps_per_s"] for r in rows], "s--", label=f"{task}: training")
+        if "env_steps_per_s" in rows[0]:
+            ax.plot(n, [r["env_steps_per_s"] for r in rows], "o-", label=f"{task}: env step")
+        if "train_steps_per_s" in rows[0]:
+            ax.plot(n, [r["train_steps_per_s"] for r in rows], "s--", label=f"{task}: training")
         ax.plot(n, [r["ceiling_env_steps_per_s"] for r in rows], ":", label=f"{task}: physics ceiling")
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
@@ -154,25 +207,37 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=200, help="timed steps for (1)-(3)")
     p.add_argument("--iterations", type=int, default=5, help="timed PPO iterations for (4)")
     p.add_argument("--device", default=None)
+    p.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE", help="config overrides for every run")
+    p.add_argument("--stages", nargs="+", default=list(STAGES), choices=STAGES,
+                   help="what to measure; 'physics' alone skips the env, policy and training")
+    p.add_argument("--profile", action="store_true", help="also split an env step's kernel time (physics vs torch)")
     p.add_argument("--out", default=str(RESULTS_DIR))
     args = p.parse_args()
+    stages = tuple(s for s in STAGES if s in args.stages)
     device = args.device or registry.default_device()
     card = torch.cuda.get_device_name(torch.device(device)) if device.startswith("cuda") else platform.processor() or "cpu"
     results = []
     for task in args.task:
         for n in args.num_envs:
             print(f"benchmarking {task} with {n} envs on {card} ...", flush=True)
-            results.append(benchmark_one(task, n, device, args.steps, args.iterations))
+            results.append(benchmark_one(task, n, device, args.steps, args.iterations, args.set, stages, args.profile))
             if device.startswith("cuda"):
                 torch.cuda.empty_cache()  # the last env is gone with benchmark_one's frame
-    header = (f"{'task':<14}{'envs':>7}{'physics/s':>12}{'ceiling/s':>12}{'env step/s':>12}{'ratio':>7}"
-              f"{'rollout/s':>12}{'train/s':>12}{'MB/world':>10}{'diverged':>9}")
-    lines = [header]
+    columns = [  # (heading, key, format); a column shows when its stage ran
+        ("physics/s", "physics_steps_per_s", "12.3g"), ("ceiling/s", "ceiling_env_steps_per_s", "12.3g"),
+        ("env step/s", "env_steps_per_s", "12.3g"), ("ratio", "env_to_ceiling", "7.2f"),
+        ("rollout/s", "rollout_steps_per_s", "12.3g"), ("train/s", "train_steps_per_s", "12.3g"),
+        ("learn s", "learn_s_estimate", "9.3f"), ("warp ms", "warp_kernel_ms", "9.2f"),
+        ("torch ms", "torch_kernel_ms", "9.2f"), ("step ms", "env_step_ms", "9.2f"),
+        ("MB/world", "env_memory_bytes_per_world", "10.3f"), ("diverged", "diverged_world_steps", "9.0f"),
+    ]
+    columns = [c for c in columns if c[1] in results[0]]
+    lines = [f"{'task':<14}{'envs':>7}" + "".join(f"{h:>{f.split('.')[0]}}" for h, _, f in columns)]
     for r in results:
-        lines.append(f"{r['task']:<14}{r['num_envs']:>7}{r['physics_steps_per_s']:>12.3g}"
-                     f"{r['ceiling_env_steps_per_s']:>12.3g}{r['env_steps_per_s']:>12.3g}{r['env_to_ceiling']:>7.2f}"
-                     f"{r['rollout_steps_per_s']:>12.3g}{r['train_steps_per_s']:>12.3g}"
-                     f"{r['env_memory_bytes_per_world'] / 2**20:>10.3f}{r['diverged_world_steps']:>9.0f}")
+        cells = [r[k] / 2**20 if k == "env_memory_bytes_per_world" else r[k] for _, k, _ in columns]
+        lines.append(f"{r['task']:<14}{r['num_envs']:>7}" + "".join(f"{v:{f}}" for v, (_, _, f) in zip(cells, columns)))
+    if args.set:
+        lines.append("overrides: " + " ".join(args.set))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
@@ -185,12 +250,14 @@ def main() -> None:
                      "torch": torch.__version__},
         "command": "python scripts/benchmark.py " + " ".join(
             ["--task", *args.task, "--num_envs", *map(str, args.num_envs), "--steps", str(args.steps),
-             "--iterations", str(args.iterations)]),
+             "--iterations", str(args.iterations), "--stages", *stages]
+            + (["--set", *args.set] if args.set else []) + (["--profile"] if args.profile else [])),
         "results": results,
     }
-    json_path = out / f"{stamp}_{slug}.json"
+    label = "_ab" if args.set or stages != STAGES else ""
+    json_path = out / f"{stamp}_{slug}{label}.json"
     json_path.write_text(json.dumps(payload, indent=2))
-    plot_results(results, out / f"{stamp}_{slug}.png", card)
+    plot_results(results, out / f"{stamp}_{slug}{label}.png", card)
     print("\n".join(lines))
     print(f"wrote {json_path}")
 

@@ -24,7 +24,7 @@ SCRIPTS = Path(__file__).resolve().parent
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--skip_training", action="store_true")
-    p.add_argument("--parallel", action="store_true", help="train the four presets at the same time")
+    p.add_argument("--parallel", action="store_true", help="train (and evaluate) the four presets at the same time")
     p.add_argument("--max_iterations", type=int)
     p.add_argument("--num_envs", type=int)
     p.add_argument("--episodes", type=int, default=1000)
@@ -47,13 +47,19 @@ def main() -> None:
         else:
             for c in commands:
                 subprocess.run(c, check=True)
+    evaluations = [[sys.executable, str(SCRIPTS / "evaluate.py"), f"--task=cubebot_penalty_{m:g}",
+                    f"--episodes={args.episodes}", *common] for m in PENALTY_MULTIPLIERS]
+    if args.parallel:
+        procs = [subprocess.Popen(c, stdout=subprocess.PIPE, text=True) for c in evaluations]
+        outputs = [p.communicate()[0] for p in procs]
+        if any(p.returncode != 0 for p in procs):
+            raise SystemExit("error: an evaluation failed")
+    else:
+        outputs = [subprocess.run(c, check=True, capture_output=True, text=True).stdout for c in evaluations]
     rows = []
-    for m in PENALTY_MULTIPLIERS:
-        task = f"--task=cubebot_penalty_{m:g}"
-        evaluate = [sys.executable, str(SCRIPTS / "evaluate.py"), task, f"--episodes={args.episodes}", *common]
-        result = subprocess.run(evaluate, check=True, capture_output=True, text=True)
+    for m, output in zip(PENALTY_MULTIPLIERS, outputs):
         values = {}
-        for line in result.stdout.splitlines():
+        for line in output.splitlines():
             parts = line.split()
             if len(parts) == 4 and parts[0] in ("wheel_speed_penalty/sum", "corner_height/second_half_mean",
                                                 "standing_on_corner"):

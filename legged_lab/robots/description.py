@@ -152,6 +152,8 @@ def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -
     opt.gravity = list(sim_cfg.gravity)
     opt.iterations = sim_cfg.iterations
     opt.ls_iterations = sim_cfg.ls_iterations
+    opt.tolerance = sim_cfg.tolerance
+    opt.ls_tolerance = sim_cfg.ls_tolerance
     opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL if sim_cfg.cone == "pyramidal" else mujoco.mjtCone.mjCONE_ELLIPTIC
     opt.impratio = sim_cfg.impratio
     opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST

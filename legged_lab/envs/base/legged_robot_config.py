@@ -163,6 +163,10 @@ class LeggedRobotCfg(BaseConfig):
         gravity = [0.0, 0.0, -9.81]
         iterations = 10  # Newton solver iterations
         ls_iterations = 20
+        # Newton stops when the cost improves by less than this (relative). MuJoCo's 1e-8 is below what
+        # float32 (the GPU solver) resolves, so a few worlds always ran all iterations.
+        tolerance = 1e-8
+        ls_tolerance = 0.01
         # Elliptic cones with impratio 10 keep standing feet from creeping (MuJoCo's soft contacts
         # let pyramidal/impratio-1 friction slip slowly: a standing ANYmal splayed 0.35 rad in 4 s).
         cone = "elliptic"
