@@ -16,8 +16,8 @@ case "$1" in
     python scripts/benchmark.py --task anymal_flat cubebot --num_envs ${2:-1024 4096 16384} --profile \
       --out "$OUT/bench" 2>&1 | quiet > "$OUT/bench.log"; tail -9 "$OUT/bench.log"
     # A/B of solver settings on the physics ceiling alone (ANYmal, 4096 worlds).
-    for ab in "sim.iterations=4 sim.ls_iterations=8" "sim.cone=pyramidal sim.impratio=1.0" \
-              "sim.cone=pyramidal sim.impratio=1.0 sim.iterations=4 sim.ls_iterations=8"; do
+    # (Pyramidal cones are left out: a standing ANYmal's feet splay with them, see legged_robot_config.)
+    for ab in "sim.iterations=4 sim.ls_iterations=8" "sim.iterations=2 sim.ls_iterations=6"; do
       timeout 150 python scripts/benchmark.py --task anymal_flat --num_envs 4096 --stages physics --set $ab \
         --out "$OUT/bench" 2>&1 | quiet | tail -3
     done | tee "$OUT/bench_ab.log" | grep -E "^anymal|overrides"

@@ -278,8 +278,12 @@ def test_episode_log(env):
     for name in REWARD_TERMS:
         assert torch.all(env.episode_sums[name] == 0.0), name
 
-    # A partial reset logs the finished sum of the reset env and keeps the last ones of the others.
+    # As in legged_gym, a partial reset logs the mean over the envs that reset (env 1 alone) ...
     env.episode_sums["tracking_lin_vel"][:] = T([4.0, 8.0, 0.0, 0.0])
     env.reset_idx(T([0, 1, 0, 0]).bool())
-    assert float(env.extras["log"]["Episode_Reward/tracking_lin_vel"]) == pytest.approx((20 + 8) / 4 / 20)
+    assert float(env.extras["log"]["Episode_Reward/tracking_lin_vel"]) == pytest.approx(8 / 20)
+    close(env.episode_sums["tracking_lin_vel"], [4.0, 0.0, 0.0, 0.0])
+    # ... and a step where no env resets repeats the last logged value.
+    env.reset_idx(torch.zeros(4, dtype=torch.bool))
+    assert float(env.extras["log"]["Episode_Reward/tracking_lin_vel"]) == pytest.approx(8 / 20)
     close(env.episode_sums["tracking_lin_vel"], [4.0, 0.0, 0.0, 0.0])

@@ -335,6 +335,6 @@ def test_episode_sums_move_to_last_episode_on_reset(env):
     env.reset_idx(torch.tensor([True, False, True, False]))
     close(env.last_episode_sums["tracking_lin_vel"], [0.06, 0, 0.06, 0], atol=1e-7)
     close(env.episode_sums["tracking_lin_vel"], [0, 0.06, 0, 0.06], atol=1e-7)
-    # Logged per second of episode: mean over worlds / 20 s.
+    # Logged per second of episode: mean over the worlds that reset / 20 s.
     logged = float(env.extras["log"]["Episode_Reward/tracking_lin_vel"])
-    assert logged == pytest.approx(0.03 / 20.0, rel=1e-5)
+    assert logged == pytest.approx(0.06 / 20.0, rel=1e-5)

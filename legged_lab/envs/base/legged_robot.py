@@ -203,8 +203,10 @@ class LeggedRobot(VecEnv):
         shape = (self.num_envs, len(names))
         self.step_reward_matrix = torch.zeros(shape, device=self.device)
         self.episode_sum_matrix = torch.zeros(shape, device=self.device)
-        # Sums of each env's last finished episode: logging them needs no knowledge of which envs reset.
+        # Sums of each env's last finished episode (evaluation and play read them).
         self.last_episode_sum_matrix = torch.zeros(shape, device=self.device)
+        # The logged per-term means: legged_gym's, over the envs whose episode ended at this step.
+        self._episode_log_means = torch.zeros(len(names), device=self.device)
         self._logged_names = names
 
         def columns(matrix):  # the terms in use, as in legged_gym
@@ -392,8 +394,13 @@ class LeggedRobot(VecEnv):
     def _update_logs(self, mask: torch.Tensor) -> None:
         col = mask.unsqueeze(1)
         self.last_episode_sum_matrix[:] = torch.where(col, self.episode_sum_matrix, self.last_episode_sum_matrix)
+        # legged_gym logs mean(episode_sums[reset envs]) / episode length in s, and keeps the last step's
+        # value when no env resets. Done with a masked sum, so no host sync is needed to find the envs.
+        ended = mask.sum()
+        ended_mean = (self.episode_sum_matrix * col).sum(dim=0) / ended.clamp(min=1) / self.max_episode_length_s
+        self._episode_log_means.copy_(torch.where(ended > 0, ended_mean, self._episode_log_means))
         self.episode_sum_matrix.masked_fill_(col, 0.0)
-        means = self.last_episode_sum_matrix.mean(dim=0) / self.max_episode_length_s
+        means = self._episode_log_means.clone()  # rsl-rl keeps every step's log: each needs its own tensor
         log = {f"Episode_Reward/{key}": means[i] for i, key in enumerate(self._logged_names)
                if key in self.reward_scales}
         log["Episode/time_outs"] = self.time_out_buf.float().mean()
