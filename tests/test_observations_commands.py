@@ -287,3 +287,12 @@ def test_episode_log(env):
     env.reset_idx(torch.zeros(4, dtype=torch.bool))
     assert float(env.extras["log"]["Episode_Reward/tracking_lin_vel"]) == pytest.approx(8 / 20)
     close(env.episode_sums["tracking_lin_vel"], [4.0, 0.0, 0.0, 0.0])
+
+
+def test_non_finite_reward_is_reported_at_the_check_interval(make_anymal):
+    env = make_anymal(4, sim__overflow_check_interval=2)
+    env.reset()
+    env.reward_functions[0] = lambda: torch.full((4,), float("nan"))
+    env.step(torch.zeros(4, 12))  # step 1: recorded on the device, not yet read
+    with pytest.raises(ValueError, match="non-finite rewards or observations"):
+        env.step(torch.zeros(4, 12))

@@ -196,6 +196,8 @@ def make_alg_runner(env, name: str, args=None, train_cfg: LeggedRobotCfgPPO | No
     """
     from rsl_rl.runners import OnPolicyRunner
 
+    from legged_lab.tasks.episode_stats import defer_episode_bookkeeping
+
     if train_cfg is None:
         env_cfg_unused, train_cfg = get_cfgs(name)
         if args is not None:
@@ -217,6 +219,7 @@ def make_alg_runner(env, name: str, args=None, train_cfg: LeggedRobotCfgPPO | No
         save_configs(log_dir, resolve_name(name), env.cfg, train_cfg)
     runner = OnPolicyRunner(env, train_cfg_to_rsl_rl(train_cfg), str(log_dir) if log_dir else None,
                             device=str(env.device))
+    defer_episode_bookkeeping(runner.logger)
     if resume_path is not None:
         load_checkpoint(runner, resume_path)
         print(f"resumed from {resume_path}")

@@ -150,6 +150,7 @@ class LeggedRobot(VecEnv):
         self.diverged = torch.zeros(n, dtype=torch.bool, device=dev)
         self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
         self.common_step_counter = 0
+        self._nonfinite_seen = torch.zeros((), dtype=torch.bool, device=dev)
         self.collect_task_metrics = False
         self.step_metrics: dict[str, torch.Tensor] = {}
 
@@ -311,8 +312,19 @@ class LeggedRobot(VecEnv):
         self.compute_observations()
         self.last_actions[:] = self.actions
         self.last_dof_vel[:] = self.dof_vel
+        # rsl-rl's per-step NaN check costs host round trips; this one is read every check interval.
+        self._nonfinite_seen |= ~(torch.isfinite(self.rew_buf).all() & torch.isfinite(self.obs_dict["policy"]).all()
+                                  & torch.isfinite(self.obs_dict["critic"]).all())
         if self.common_step_counter % self.cfg.sim.overflow_check_interval == 0:
             self.sim.check_overflow()
+            self._check_finite()
+
+    def _check_finite(self) -> None:
+        if bool(self._nonfinite_seen):
+            raise ValueError(
+                f"non-finite rewards or observations within the last {self.cfg.sim.overflow_check_interval} steps "
+                "(diverged worlds are reset, so a reward or observation term produced NaN/inf); "
+                "run with --set train.runner.check_for_nan=True to stop at the first such step")
 
     def _post_physics_step_callback(self) -> None:
         if self.heightfield:

@@ -190,7 +190,9 @@ class LeggedRobotCfgPPO(BaseConfig):
         load_run = "-1"  # -1: newest run
         checkpoint = -1  # -1: newest checkpoint
         logger = "tensorboard"
-        check_for_nan = True
+        # rsl-rl's NaN check after every step costs four host round trips per step; the env checks its
+        # rewards and observations every sim.overflow_check_interval steps instead (ValueError).
+        check_for_nan = False
 
     class obs_groups:
         actor = ["policy"]
