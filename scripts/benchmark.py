@@ -221,6 +221,7 @@ def main() -> None:
         for n in args.num_envs:
             print(f"benchmarking {task} with {n} envs on {card} ...", flush=True)
             results.append(benchmark_one(task, n, device, args.steps, args.iterations, args.set, stages, args.profile))
+            print("result " + json.dumps(results[-1]), flush=True)  # kept even if a later run is cut off
             if device.startswith("cuda"):
                 torch.cuda.empty_cache()  # the last env is gone with benchmark_one's frame
     columns = [  # (heading, key, format); a column shows when its stage ran
