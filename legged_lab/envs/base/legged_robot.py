@@ -130,12 +130,16 @@ class LeggedRobot(VecEnv):
         self.init_root_quat = rot / torch.norm(rot)
         self.init_lin_vel = torch.tensor(s.lin_vel, dtype=torch.float32, device=dev)
         self.init_ang_vel = torch.tensor(s.ang_vel, dtype=torch.float32, device=dev)
-        self.gravity_vec = torch.tensor([0.0, 0.0, -1.0], device=dev).repeat(n, 1)
         self.forward_vec = torch.tensor([1.0, 0.0, 0.0], device=dev).repeat(n, 1)
         self.base_quat = self.root_quat.clone()
-        self.base_lin_vel = torch.zeros(n, 3, device=dev)
         self.base_ang_vel = torch.zeros(n, 3, device=dev)
-        self.projected_gravity = torch.zeros(n, 3, device=dev)
+        # Base linear velocity and gravity are rotated into the base frame together: (world, base) pairs.
+        self._world_vectors = torch.zeros(n, 2, 3, device=dev)
+        self._world_vectors[:, 1, 2] = -1.0
+        self.gravity_vec = self._world_vectors[:, 1]
+        self._base_vectors = torch.zeros(n, 2, 3, device=dev)
+        self.base_lin_vel = self._base_vectors[:, 0]
+        self.projected_gravity = self._base_vectors[:, 1]
         self._refresh_base_state()
 
         self.actions = torch.zeros(n, self.num_actions, device=dev)
@@ -294,9 +298,9 @@ class LeggedRobot(VecEnv):
     # step internals
     def _refresh_base_state(self) -> None:
         self.base_quat[:] = self.root_quat
-        self.base_lin_vel[:] = quat_rotate_inverse(self.base_quat, self.root_lin_vel_w)
+        self._world_vectors[:, 0] = self.root_lin_vel_w
+        self._base_vectors[:] = quat_rotate_inverse(self.base_quat.unsqueeze(1), self._world_vectors)
         self.base_ang_vel[:] = self.root_ang_vel_b
-        self.projected_gravity[:] = quat_rotate_inverse(self.base_quat, self.gravity_vec)
 
     def post_physics_step(self) -> None:
         self.episode_length_buf += 1
@@ -313,8 +317,9 @@ class LeggedRobot(VecEnv):
         self.last_actions[:] = self.actions
         self.last_dof_vel[:] = self.dof_vel
         # rsl-rl's per-step NaN check costs host round trips; this one is read every check interval.
-        self._nonfinite_seen |= ~(torch.isfinite(self.rew_buf).all() & torch.isfinite(self.obs_dict["policy"]).all()
-                                  & torch.isfinite(self.obs_dict["critic"]).all())
+        # (A sum is non-finite when any of its terms is.)
+        self._nonfinite_seen |= ~torch.isfinite(
+            self.rew_buf.sum() + self.obs_dict["policy"].sum() + self.obs_dict["critic"].sum())
         if self.common_step_counter % self.cfg.sim.overflow_check_interval == 0:
             self.sim.check_overflow()
             self._check_finite()
@@ -360,8 +365,8 @@ class LeggedRobot(VecEnv):
         else:
             contact = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
         # A world whose physics diverged (non-finite or absurd state) ends its episode; it is reset below.
-        self.diverged[:] = ~(torch.isfinite(self.sim.qpos).all(dim=1) & torch.isfinite(self.sim.qvel).all(dim=1)
-                             & (self.sim.qvel.abs() < 1e3).all(dim=1))
+        # (NaN and inf fail "< 1e3", so that test also catches non-finite velocities.)
+        self.diverged[:] = ~(torch.isfinite(self.sim.qpos).all(dim=1) & (self.sim.qvel.abs() < 1e3).all(dim=1))
         self.time_out_buf[:] = (self.episode_length_buf >= self.max_episode_length) & ~self.diverged
         self.reset_buf[:] = contact | self.time_out_buf | self.diverged
 
