@@ -22,6 +22,11 @@ case "$1" in
         --out "$OUT/bench" 2>&1 | quiet | tail -3
     done | tee "$OUT/bench_ab.log" | grep -E "^anymal|overrides"
     tar czf "$OUT/bench.tgz" -C "$OUT" bench && rm -rf "$OUT/bench" ;;
+  graph_step)
+    # The captured env step (sim.capture_env_step, branch graph-env-step): its GPU tests, then A/B.
+    python -m pytest -q tests/test_graph_step.py 2>&1 | tail -3
+    timeout 240 python scripts/benchmark.py --task anymal_flat cubebot --num_envs 4096 --set sim.capture_env_step=True \
+      --out "$OUT/bench_graph" 2>&1 | quiet | grep -E "^task|^anymal|^cubebot|rror" ;;
   torchrun1)
     # The --distributed code path under torchrun with one process (no second GPU is lent).
     timeout 120 python -m torch.distributed.run --nproc_per_node=1 scripts/train.py --task=anymal_flat --headless \

@@ -201,6 +201,7 @@ class Simulator:
 
         self._graphs: dict[str, object] = {}
         self._use_graph = use_cuda_graph and self.wp_device.is_cuda
+        self._inside_torch_capture = False  # launch kernels one by one into a capture someone else owns
         if self.wp_device.is_cuda:
             # One stream for warp and torch: ordering between torch ops and graph launches is implied.
             torch.cuda.set_device(self.device)
@@ -243,7 +244,7 @@ class Simulator:
 
     def _launch(self, fn, graph_name: str) -> None:
         """Run fn: on CUDA as a graph captured on first use and replayed after, on the CPU eagerly."""
-        if self._use_graph:
+        if self._use_graph and not self._inside_torch_capture:
             graph = self._graphs.get(graph_name)
             if graph is None:
                 graph = self._graphs[graph_name] = self._capture(fn)
@@ -266,6 +267,28 @@ class Simulator:
         self.joint_target.masked_fill_(mask[:, None], 0.0)
         t_last = wp.to_torch(self._last_qvel)
         t_last.masked_fill_(mask[:, None], 0.0)
+
+    def capture_with_torch(self, fn) -> torch.cuda.CUDAGraph:
+        """Capture fn (torch ops and this simulator's steps and resets) as one torch CUDA graph.
+
+        A warp graph cannot be launched inside another capture, so the physics kernels are recorded
+        one by one into torch's capture, which warp joins as an external capture (its solver loop
+        becomes a conditional node of the torch graph). fn must have run eagerly once before, so that
+        every kernel is compiled.
+        """
+        graph = torch.cuda.CUDAGraph()
+        stream = torch.cuda.current_stream(self.device)
+        self._inside_torch_capture = True
+        try:
+            with torch.cuda.graph(graph, stream=stream):
+                wp.capture_begin(device=self.wp_device, force_module_load=False, external=True)
+                try:
+                    fn()
+                finally:
+                    wp.capture_end(device=self.wp_device)
+        finally:
+            self._inside_torch_capture = False
+        return graph
 
     def forward(self) -> None:
         """Recompute derived quantities (positions, contacts, forces) from qpos/qvel without stepping."""

@@ -155,6 +155,9 @@ class LeggedRobot(VecEnv):
         self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
         self.common_step_counter = 0
         self._nonfinite_seen = torch.zeros((), dtype=torch.bool, device=dev)
+        self._step_graph = None  # set when sim.capture_env_step captures the step (CUDA)
+        self._eager_steps = 0
+        self._step_actions = torch.zeros(n, self.num_actions, device=dev)
         self.collect_task_metrics = False
         self.step_metrics: dict[str, torch.Tensor] = {}
 
@@ -274,6 +277,19 @@ class LeggedRobot(VecEnv):
     def get_observations(self) -> TensorDict:
         return self.obs_dict
 
+    @property
+    def episode_length_buf(self) -> torch.Tensor:
+        return self._episode_length_buf
+
+    @episode_length_buf.setter
+    def episode_length_buf(self, value: torch.Tensor) -> None:
+        # rsl-rl assigns a new tensor (random initial lengths); a captured step graph keeps the old
+        # memory, so the values are copied into it.
+        if hasattr(self, "_episode_length_buf"):
+            self._episode_length_buf.copy_(value)
+        else:
+            self._episode_length_buf = value
+
     def reset(self) -> tuple[TensorDict, dict]:
         """Reset every world."""
         self.reset_idx(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
@@ -281,12 +297,32 @@ class LeggedRobot(VecEnv):
         return self.obs_dict, self.extras
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
+        if self._step_capture_wanted():
+            # The whole device part of the step (actions, physics, rewards, resets, observations) as one
+            # torch CUDA graph, captured at the second step (the first compiles every kernel eagerly).
+            self._step_actions.copy_(actions)
+            if self._step_graph is None:
+                self._step_graph = self.sim.capture_with_torch(lambda: self._device_step(self._step_actions))
+                self._graph_obs, self._graph_log = self.obs_dict, self.extras["log"]  # the graph's outputs
+            self._step_graph.replay()
+        else:
+            self._device_step(actions)
+        self._host_step()
+        return self.obs_dict, self.rew_buf, self.reset_buf, self.extras
+
+    def _step_capture_wanted(self) -> bool:
+        wanted = (self.cfg.sim.capture_env_step and self.device.type == "cuda" and not self.collect_task_metrics)
+        if wanted and self._eager_steps == 0:
+            self._eager_steps += 1
+            return False
+        return wanted
+
+    def _device_step(self, actions: torch.Tensor) -> None:
         clip = self.cfg.normalization.clip_actions
         self.actions.copy_(torch.clamp(actions, -clip, clip))
         self.sim.joint_target.copy_(self._joint_targets(self.actions))
         self.sim.step()
-        self.post_physics_step()
-        return self.obs_dict, self.rew_buf, self.reset_buf, self.extras
+        self._post_physics_device_step()
 
     def _joint_targets(self, actions: torch.Tensor) -> torch.Tensor:
         scaled = actions * self.cfg.control.action_scale
@@ -303,8 +339,13 @@ class LeggedRobot(VecEnv):
         self.base_ang_vel[:] = self.root_ang_vel_b
 
     def post_physics_step(self) -> None:
+        self._post_physics_device_step()
+        self._host_step()
+
+    def _post_physics_device_step(self) -> None:
+        """Everything after the physics that is tensor work on the device (no host reads, no branches
+        on host counters), so that it can be captured in a CUDA graph."""
         self.episode_length_buf += 1
-        self.common_step_counter += 1
         self._refresh_base_state()
         self._post_physics_step_callback()
         self.check_termination()
@@ -320,9 +361,22 @@ class LeggedRobot(VecEnv):
         # (A sum is non-finite when any of its terms is.)
         self._nonfinite_seen |= ~torch.isfinite(
             self.rew_buf.sum() + self.obs_dict["policy"].sum() + self.obs_dict["critic"].sum())
+
+    def _host_step(self) -> None:
+        """The host's part of a step: counters, pushes at their interval, periodic checks, outputs."""
+        self.common_step_counter += 1
+        # Pushes change the base velocity after the step: the next physics step carries them.
+        if self.cfg.domain_rand.push_robots and self.floating_base and self.common_step_counter % self.push_interval == 0:
+            self._push_robots()
         if self.common_step_counter % self.cfg.sim.overflow_check_interval == 0:
             self.sim.check_overflow()
             self._check_finite()
+        if self._step_graph is not None:
+            # A replay rewrites the graph's buffers in place; rsl-rl keeps the returned tensors (the
+            # observation of a transition, every step's log) across steps, so hand out copies.
+            self.obs_dict = self._graph_obs.clone()
+            self.extras["log"] = {k: v.clone() for k, v in self._graph_log.items()}
+            self.extras["time_outs"] = self.time_out_buf.clone()
 
     def _check_finite(self) -> None:
         if bool(self._nonfinite_seen):
@@ -342,8 +396,6 @@ class LeggedRobot(VecEnv):
             lo, hi = self.cfg.commands.ranges.ang_vel_yaw
             self.commands[:, 2] = torch.clamp(
                 self.cfg.commands.heading_stiffness * wrap_to_pi(self.commands[:, 3] - heading), lo, hi)
-        if self.cfg.domain_rand.push_robots and self.floating_base and self.common_step_counter % self.push_interval == 0:
-            self._push_robots()
 
     def _resample_commands(self, mask: torch.Tensor) -> None:
         r, n, dev = self.cfg.commands.ranges, self.num_envs, self.device

@@ -174,6 +174,9 @@ class LeggedRobotCfg(BaseConfig):
         nconmax = 0  # contacts per world; 0 = sized from the model
         njmax = 0  # constraint rows per world; 0 = sized from the model
         use_cuda_graph = True
+        # Capture the whole env step (physics and the torch work around it) as one CUDA graph instead
+        # of only the physics. Experimental: not yet measured on a GPU.
+        capture_env_step = False
         overflow_check_interval = 500  # steps between host-side checks of contact buffer overflow
 
 
