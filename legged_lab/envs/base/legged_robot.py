@@ -11,6 +11,7 @@ config lists which are used (non-zero reward scales; observation name lists).
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import torch
@@ -157,6 +158,7 @@ class LeggedRobot(VecEnv):
         self._nonfinite_seen = torch.zeros((), dtype=torch.bool, device=dev)
         self._step_graph = None  # set when sim.capture_env_step captures the step (CUDA)
         self._eager_steps = 0
+        self._replayed = False
         self._step_actions = torch.zeros(n, self.num_actions, device=dev)
         self.collect_task_metrics = False
         self.step_metrics: dict[str, torch.Tensor] = {}
@@ -297,18 +299,30 @@ class LeggedRobot(VecEnv):
         return self.obs_dict, self.extras
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
+        self._replayed = False
         if self._step_capture_wanted():
             # The whole device part of the step (actions, physics, rewards, resets, observations) as one
             # torch CUDA graph, captured at the second step (the first compiles every kernel eagerly).
             self._step_actions.copy_(actions)
             if self._step_graph is None:
-                self._step_graph = self.sim.capture_with_torch(lambda: self._device_step(self._step_actions))
-                self._graph_obs, self._graph_log = self.obs_dict, self.extras["log"]  # the graph's outputs
-            self._step_graph.replay()
-        else:
+                self._capture_step()
+            if self._step_graph is not None:
+                self._step_graph.replay()
+                self._replayed = True
+        if not self._replayed:
             self._device_step(actions)
         self._host_step()
         return self.obs_dict, self.rew_buf, self.reset_buf, self.extras
+
+    def _capture_step(self) -> None:
+        try:
+            self._step_graph = self.sim.capture_with_torch(lambda: self._device_step(self._step_actions))
+        except RuntimeError as exc:  # e.g. an op that cannot be captured: keep stepping eagerly
+            warnings.warn(f"sim.capture_env_step: capture failed ({str(exc).splitlines()[0][:200]}); "
+                          "the env step runs eagerly", RuntimeWarning, stacklevel=3)
+            self.cfg.sim.capture_env_step = False
+            return
+        self._graph_obs, self._graph_log = self.obs_dict, self.extras["log"]  # the graph's outputs
 
     def _step_capture_wanted(self) -> bool:
         wanted = (self.cfg.sim.capture_env_step and self.device.type == "cuda" and not self.collect_task_metrics)
@@ -339,6 +353,7 @@ class LeggedRobot(VecEnv):
         self.base_ang_vel[:] = self.root_ang_vel_b
 
     def post_physics_step(self) -> None:
+        self._replayed = False
         self._post_physics_device_step()
         self._host_step()
 
@@ -371,7 +386,7 @@ class LeggedRobot(VecEnv):
         if self.common_step_counter % self.cfg.sim.overflow_check_interval == 0:
             self.sim.check_overflow()
             self._check_finite()
-        if self._step_graph is not None:
+        if self._replayed:
             # A replay rewrites the graph's buffers in place; rsl-rl keeps the returned tensors (the
             # observation of a transition, every step's log) across steps, so hand out copies.
             self.obs_dict = self._graph_obs.clone()
