@@ -39,3 +39,18 @@ def test_rsl_rl_style_episode_length_assignment_reaches_the_graph():
     env.episode_length_buf = torch.full_like(env.episode_length_buf, 7)
     env.step(torch.zeros(16, 12, device="cuda"))
     assert torch.all(env.episode_length_buf == 8)
+
+
+def test_training_with_the_captured_step(tmp_path):
+    from legged_lab.tasks import registry
+
+    env_cfg, train_cfg = registry.get_cfgs("anymal_flat")
+    env_cfg.env.num_envs = 256
+    env_cfg.sim.capture_env_step = True
+    train_cfg.runner.num_steps_per_env = 8
+    env = LeggedRobot(env_cfg, device="cuda")
+    runner, _, log_dir = registry.make_alg_runner(env, "anymal_flat", None, train_cfg=train_cfg, log_root=tmp_path)
+    runner.learn(3, init_at_random_ep_len=True)
+    assert env._step_graph is not None  # captured, not fallen back to the eager step
+    assert (log_dir / "model_2.pt").exists() or any(log_dir.glob("model_*.pt"))
+    assert torch.isfinite(env.rew_buf).all()
