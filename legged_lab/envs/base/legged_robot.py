@@ -157,8 +157,7 @@ class LeggedRobot(VecEnv):
         self.common_step_counter = 0
         self._nonfinite_seen = torch.zeros((), dtype=torch.bool, device=dev)
         self._step_graph = None  # set when sim.capture_env_step captures the step (CUDA)
-        self._eager_steps = 0
-        self._replayed = False
+        self._step_warmed_up = False  # the step ran eagerly once, so every kernel is compiled
         self._step_actions = torch.zeros(n, self.num_actions, device=dev)
         self.collect_task_metrics = False
         self.step_metrics: dict[str, torch.Tensor] = {}
@@ -299,20 +298,28 @@ class LeggedRobot(VecEnv):
         return self.obs_dict, self.extras
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
-        self._replayed = False
-        if self._step_capture_wanted():
-            # The whole device part of the step (actions, physics, rewards, resets, observations) as one
-            # torch CUDA graph, captured at the second step (the first compiles every kernel eagerly).
-            self._step_actions.copy_(actions)
-            if self._step_graph is None:
-                self._capture_step()
-            if self._step_graph is not None:
-                self._step_graph.replay()
-                self._replayed = True
-        if not self._replayed:
+        replayed = self._replay_step(actions)
+        if not replayed:
             self._device_step(actions)
-        self._host_step()
+        self._host_step(replayed)
         return self.obs_dict, self.rew_buf, self.reset_buf, self.extras
+
+    def _replay_step(self, actions: torch.Tensor) -> bool:
+        """With sim.capture_env_step on CUDA, run the device part of the step (actions, physics, rewards,
+        resets, observations) as one torch CUDA graph, captured at the second step (the first runs
+        eagerly and compiles every kernel). False when the step is to run eagerly."""
+        if not (self.cfg.sim.capture_env_step and self.device.type == "cuda" and not self.collect_task_metrics):
+            return False
+        if self._step_graph is None:
+            if not self._step_warmed_up:
+                self._step_warmed_up = True
+                return False
+            self._capture_step()
+            if self._step_graph is None:
+                return False
+        self._step_actions.copy_(actions)
+        self._step_graph.replay()
+        return True
 
     def _capture_step(self) -> None:
         try:
@@ -323,13 +330,6 @@ class LeggedRobot(VecEnv):
             self.cfg.sim.capture_env_step = False
             return
         self._graph_obs, self._graph_log = self.obs_dict, self.extras["log"]  # the graph's outputs
-
-    def _step_capture_wanted(self) -> bool:
-        wanted = (self.cfg.sim.capture_env_step and self.device.type == "cuda" and not self.collect_task_metrics)
-        if wanted and self._eager_steps == 0:
-            self._eager_steps += 1
-            return False
-        return wanted
 
     def _device_step(self, actions: torch.Tensor) -> None:
         clip = self.cfg.normalization.clip_actions
@@ -353,9 +353,8 @@ class LeggedRobot(VecEnv):
         self.base_ang_vel[:] = self.root_ang_vel_b
 
     def post_physics_step(self) -> None:
-        self._replayed = False
         self._post_physics_device_step()
-        self._host_step()
+        self._host_step(replayed=False)
 
     def _post_physics_device_step(self) -> None:
         """Everything after the physics that is tensor work on the device (no host reads, no branches
@@ -377,7 +376,7 @@ class LeggedRobot(VecEnv):
         self._nonfinite_seen |= ~torch.isfinite(
             self.rew_buf.sum() + self.obs_dict["policy"].sum() + self.obs_dict["critic"].sum())
 
-    def _host_step(self) -> None:
+    def _host_step(self, replayed: bool) -> None:
         """The host's part of a step: counters, pushes at their interval, periodic checks, outputs."""
         self.common_step_counter += 1
         # Pushes change the base velocity after the step: the next physics step carries them.
@@ -386,7 +385,7 @@ class LeggedRobot(VecEnv):
         if self.common_step_counter % self.cfg.sim.overflow_check_interval == 0:
             self.sim.check_overflow()
             self._check_finite()
-        if self._replayed:
+        if replayed:
             # A replay rewrites the graph's buffers in place; rsl-rl keeps the returned tensors (the
             # observation of a transition, every step's log) across steps, so hand out copies.
             self.obs_dict = self._graph_obs.clone()
@@ -482,9 +481,10 @@ class LeggedRobot(VecEnv):
         # value when no env resets. Done with a masked sum, so no host sync is needed to find the envs.
         ended = mask.sum()
         ended_mean = (self.episode_sum_matrix * col).sum(dim=0) / ended.clamp(min=1) / self.max_episode_length_s
-        self._episode_log_means.copy_(torch.where(ended > 0, ended_mean, self._episode_log_means))
+        # A new tensor each step: rsl-rl keeps every step's log.
+        means = torch.where(ended > 0, ended_mean, self._episode_log_means)
+        self._episode_log_means.copy_(means)
         self.episode_sum_matrix.masked_fill_(col, 0.0)
-        means = self._episode_log_means.clone()  # rsl-rl keeps every step's log: each needs its own tensor
         log = {f"Episode_Reward/{key}": means[i] for i, key in enumerate(self._logged_names)
                if key in self.reward_scales}
         log["Episode/time_outs"] = self.time_out_buf.float().mean()
