@@ -94,15 +94,10 @@ class AnymalCRoughCfg(AnymalCFlatCfg):
 
 
 class AnymalCRoughCfgPPO(LeggedRobotCfgPPO):
+    """legged_gym's: the base PPO config (512-256-128 networks, 1500 iterations) under its own name."""
+
     class runner(LeggedRobotCfgPPO.runner):
         experiment_name = "rough_anymal_c"
-        max_iterations = 1500
-
-    class actor(LeggedRobotCfgPPO.actor):
-        hidden_dims = [512, 256, 128]
-
-    class critic(LeggedRobotCfgPPO.critic):
-        hidden_dims = [512, 256, 128]
 
 
 register("anymal_rough", LeggedRobot, AnymalCRoughCfg, AnymalCRoughCfgPPO, aliases=("anymal_c_rough",))
