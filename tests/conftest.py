@@ -15,6 +15,18 @@ from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.tasks import registry
 from legged_lab.utils.config import set_by_path
 
+# anymal_flat's default joint angles in the compiled joint order (LF, RF, LH, RH x HAA, HFE, KFE).
+DEFAULT_POSE = [0.0, 0.4, -0.8, 0.0, 0.4, -0.8, 0.0, -0.4, 0.8, 0.0, -0.4, 0.8]
+
+
+def T(rows):
+    return torch.tensor(rows, dtype=torch.float32)
+
+
+def close(actual, expected, atol=1e-5):
+    torch.testing.assert_close(actual, T(expected), atol=atol, rtol=1e-5)
+
+
 def make_deterministic(env_cfg) -> None:
     """No randomization, pushes or noise; resets to the exact default pose at rest."""
     env_cfg.domain_rand.randomize_friction = False

@@ -12,18 +12,10 @@ import math
 
 import pytest
 import torch
+from conftest import DEFAULT_POSE, T, close
 
-DEFAULT_POSE = [0.0, 0.4, -0.8, 0.0, 0.4, -0.8, 0.0, -0.4, 0.8, 0.0, -0.4, 0.8]
 REWARD_TERMS = ["tracking_lin_vel", "tracking_ang_vel", "lin_vel_z", "ang_vel_xy", "orientation", "torques",
                 "dof_acc", "feet_air_time", "collision", "action_rate"]  # the non-zero scales of anymal_flat
-
-
-def T(rows):
-    return torch.tensor(rows, dtype=torch.float32)
-
-
-def close(actual, expected, atol=1e-5):
-    torch.testing.assert_close(actual, T(expected), atol=atol, rtol=1e-5)
 
 
 def yaw_quat(yaw):

@@ -10,17 +10,9 @@ import math
 
 import pytest
 import torch
+from conftest import DEFAULT_POSE, T, close
 
 DT = 0.02  # control.decimation 4 x sim.dt 0.005
-DEFAULT_POSE = [0.0, 0.4, -0.8, 0.0, 0.4, -0.8, 0.0, -0.4, 0.8, 0.0, -0.4, 0.8]
-
-
-def T(rows):
-    return torch.tensor(rows, dtype=torch.float32)
-
-
-def close(actual, expected, atol=1e-5):
-    torch.testing.assert_close(actual, T(expected), atol=atol, rtol=1e-5)
 
 
 def body(env, name):

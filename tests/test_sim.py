@@ -7,13 +7,9 @@ import pytest
 import torch
 
 from legged_lab.sim.simulator import Simulator, contact_capacity
+from conftest import DEFAULT_POSE, T
 
-DEFAULT_POSE = [0.0, 0.4, -0.8, 0.0, 0.4, -0.8, 0.0, -0.4, 0.8, 0.0, -0.4, 0.8]
 TOTAL_MASS = 52.13485  # URDF: base 26.37317 + 4 x (2.781 + 3.071 + 0.33842 + 0.25)
-
-
-def T(rows):
-    return torch.tensor(rows, dtype=torch.float32)
 
 
 def _direct_sim(env, control_type, kp=None, kd=None, num_worlds=2):
