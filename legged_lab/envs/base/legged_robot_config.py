@@ -196,6 +196,9 @@ class LeggedRobotCfgPPO(BaseConfig):
         # rsl-rl's NaN check after every step costs four host round trips per step; the env checks its
         # rewards and observations every sim.overflow_check_interval steps instead (ValueError).
         check_for_nan = False
+        # torch.compile mode for the actor's and critic's MLPs ("default", "max-autotune-no-cudagraphs"),
+        # None: eager. Fewer kernel launches in the launch-bound PPO update; compiling takes a while.
+        torch_compile_mode = None
 
     class obs_groups:
         actor = ["policy"]
@@ -219,7 +222,9 @@ class LeggedRobotCfgPPO(BaseConfig):
         obs_normalization = False
 
     class algorithm:
-        class_name = "PPO"
+        # rsl-rl's PPO without its host reads per env step and per mini-batch (same update arithmetic;
+        # "PPO" selects rsl-rl's own).
+        class_name = "legged_lab.algorithms.ppo:SyncFreePPO"
         value_loss_coef = 1.0
         use_clipped_value_loss = True
         clip_param = 0.2

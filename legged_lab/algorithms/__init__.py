@@ -1,0 +1,1 @@
+"""Learning algorithms: rsl-rl's, adapted where the GPU pipeline needs it."""

@@ -1,0 +1,122 @@
+"""SyncFreePPO against rsl-rl's PPO: same update from the same state, without host reads inside it."""
+
+import copy
+from types import SimpleNamespace
+
+import pytest
+import torch
+from rsl_rl.algorithms import PPO
+from tensordict import TensorDict
+from torch.profiler import ProfilerActivity, profile
+
+from legged_lab.algorithms.ppo import SyncFreePPO
+
+NUM_ENVS, STEPS, OBS, ACTIONS = 16, 8, 10, 3
+
+
+def _cfg(class_name: str, desired_kl: float) -> dict:
+    mlp = {"class_name": "MLPModel", "hidden_dims": [32, 32], "activation": "elu", "obs_normalization": False}
+    return {
+        "num_steps_per_env": STEPS,
+        "obs_groups": {"actor": ["policy"], "critic": ["policy"]},
+        "actor": {**mlp, "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 1.0,
+                                              "std_type": "scalar"}},
+        "critic": dict(mlp),
+        "algorithm": {"class_name": class_name, "num_learning_epochs": 3, "num_mini_batches": 4,
+                      "learning_rate": 1e-3, "schedule": "adaptive", "desired_kl": desired_kl,
+                      "entropy_coef": 0.01, "max_grad_norm": 1.0},
+        "multi_gpu": None,
+    }
+
+
+def _obs(gen: torch.Generator) -> TensorDict:
+    return TensorDict({"policy": torch.randn(NUM_ENVS, OBS, generator=gen)}, batch_size=[NUM_ENVS])
+
+
+def _filled_pair(desired_kl: float) -> tuple[PPO, SyncFreePPO]:
+    """Two algorithms with the same weights and the same stored rollout."""
+    env = SimpleNamespace(num_envs=NUM_ENVS, num_actions=ACTIONS)
+    gen = torch.Generator().manual_seed(0)
+    obs = _obs(gen)
+    torch.manual_seed(0)
+    reference = PPO.construct_algorithm(obs, env, _cfg("PPO", desired_kl), "cpu")
+    torch.manual_seed(0)
+    ours = SyncFreePPO.construct_algorithm(obs, env, _cfg("legged_lab.algorithms.ppo:SyncFreePPO", desired_kl), "cpu")
+    for _ in range(STEPS):
+        reference.act(obs)
+        obs = _obs(gen)
+        rewards = torch.randn(NUM_ENVS, generator=gen)
+        dones = (torch.rand(NUM_ENVS, generator=gen) < 0.1).float()
+        reference.process_env_step(obs, rewards, dones, {"time_outs": torch.zeros(NUM_ENVS)})
+    reference.compute_returns(obs)
+    ours.storage = copy.deepcopy(reference.storage)
+    return reference, ours
+
+
+@pytest.mark.parametrize("desired_kl", [1e-7, 0.01, 10.0])  # lr falls every mini-batch / as it comes / rises
+def test_update_matches_rsl_rl(desired_kl):
+    reference, ours = _filled_pair(desired_kl)
+    torch.manual_seed(1)  # the mini-batch permutation
+    expected = reference.update()
+    torch.manual_seed(1)
+    got = ours.update()
+    for key in ("value", "surrogate", "entropy"):
+        assert got[key] == pytest.approx(expected[key], rel=1e-4, abs=1e-6), key
+    assert ours.learning_rate == pytest.approx(reference.learning_rate, rel=1e-5)
+    if desired_kl == 1e-7:
+        assert reference.learning_rate < 1e-3 / 1.5 ** 11  # the lr really moved, 12 mini-batches
+    if desired_kl == 10.0:
+        assert reference.learning_rate == pytest.approx(1e-2)
+    params = zip(chain_params(reference), chain_params(ours), strict=True)
+    assert all(torch.allclose(a, b, rtol=1e-4, atol=1e-6) for a, b in params)
+    assert isinstance(ours.optimizer.param_groups[0]["lr"], float)  # checkpoints keep a plain float
+
+
+def chain_params(alg):
+    return [*alg.actor.parameters(), *alg.critic.parameters()]
+
+
+def _host_reads(fn, *args) -> int:
+    """Reads of a tensor value by the host: .item() and bool() of a tensor, from Python or from an op's
+    argument checks (torch.normal's std >= 0), not those inside a CPU kernel (fused Adam's scalars),
+    which a CUDA kernel does not make."""
+    with profile(activities=[ProfilerActivity.CPU]) as prof:
+        fn(*args)
+    reads = ("aten::item", "aten::is_nonzero")
+    return sum(1 for e in prof.events() if e.name in reads and (e.cpu_parent is None or e.cpu_parent.name
+                                                               not in ("aten::_fused_adam_", "aten::_fused_adamw_")))
+
+
+def test_update_reads_nothing_back_inside_the_loop():
+    reference, ours = _filled_pair(0.01)
+    assert _host_reads(reference.update) >= 5 * 12  # rsl-rl: KL test, three losses, a sample per mini-batch
+    assert _host_reads(ours.update) == 0  # ours: one tolist() at the end (not an aten op)
+
+
+def test_act_samples_the_policy_distribution_without_host_reads():
+    reference, ours = _filled_pair(0.01)
+    obs = TensorDict({"policy": torch.zeros(4096, OBS)}, batch_size=[4096])
+    assert _host_reads(reference.act, obs) >= 1  # torch.normal's check of std
+    assert _host_reads(ours.act, obs) == 0
+    actions = ours.act(obs)
+    mean, std = ours.actor.distribution.mean, ours.actor.distribution.std
+    z = (actions - mean) / std  # same weights as the reference: mean and std of the policy
+    assert abs(z.mean()) < 0.05 and abs(z.std() - 1.0) < 0.05
+    assert torch.allclose(mean, reference.actor.distribution.mean)
+    log_prob = torch.distributions.Normal(mean, std).log_prob(actions).sum(-1)
+    assert torch.allclose(ours.transition.actions_log_prob.squeeze(-1), log_prob, atol=1e-5)
+
+
+def test_update_resumes_from_a_changed_learning_rate():
+    """A checkpoint load (or the user) sets alg.learning_rate between updates: the next update uses it."""
+    reference, ours = _filled_pair(10.0)
+    ours.learning_rate = reference.learning_rate = 3e-4
+    for alg in (reference, ours):
+        for group in alg.optimizer.param_groups:
+            group["lr"] = 3e-4
+    torch.manual_seed(1)
+    reference.update()
+    torch.manual_seed(1)
+    ours.update()
+    assert ours.learning_rate == pytest.approx(reference.learning_rate, rel=1e-5)
+    assert all(torch.allclose(a, b, rtol=1e-4, atol=1e-6) for a, b in zip(chain_params(reference), chain_params(ours)))
