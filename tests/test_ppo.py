@@ -120,3 +120,20 @@ def test_update_resumes_from_a_changed_learning_rate():
     ours.update()
     assert ours.learning_rate == pytest.approx(reference.learning_rate, rel=1e-5)
     assert all(torch.allclose(a, b, rtol=1e-4, atol=1e-6) for a, b in zip(chain_params(reference), chain_params(ours)))
+
+
+def test_optimizer_states_load_across_the_two_algorithms():
+    """A checkpoint of either algorithm resumes in the other (--set train.algorithm.class_name=PPO)."""
+    reference, ours = _filled_pair(0.01)
+    storage = copy.deepcopy(reference.storage)
+    ours.update()
+    reference.optimizer.load_state_dict(ours.optimizer.state_dict())
+    reference.storage = storage
+    reference.update()  # rsl-rl's foreach Adam runs on the fused one's state
+    ours.storage = copy.deepcopy(storage)
+    ours.optimizer.load_state_dict(reference.optimizer.state_dict())
+    ours.learning_rate = reference.learning_rate
+    before = [p.detach().clone() for p in chain_params(ours)]
+    ours.update()
+    assert any(not torch.equal(a, b) for a, b in zip(before, chain_params(ours)))
+    assert ours.optimizer.state[next(iter(ours.actor.parameters()))]["step"].item() == 3 * 12  # three updates of 12 mini-batches, one state
