@@ -1,4 +1,5 @@
-"""sim.capture_env_step (CUDA only): the captured env step matches the eager one. Skipped without a GPU."""
+"""CUDA graphs (GPU only, skipped without one): the captured env step (sim.capture_env_step) and the
+captured PPO update (algorithm.capture_update) match their eager versions."""
 
 import pytest
 import torch
@@ -54,3 +55,43 @@ def test_training_with_the_captured_step(tmp_path):
     assert env._step_graph is not None  # captured, not fallen back to the eager step
     assert (log_dir / "model_2.pt").exists() or any(log_dir.glob("model_*.pt"))
     assert torch.isfinite(env.rew_buf).all()
+
+
+def test_captured_ppo_update_matches_the_eager_one():
+    """algorithm.capture_update: each mini-batch step replayed as a CUDA graph gives the eager update."""
+    from test_ppo import _filled_pair, chain_params
+
+    _, eager = _filled_pair(0.01, device="cuda")
+    _, captured = _filled_pair(0.01, device="cuda")
+    captured.capture_update = True
+    storage = eager.storage
+    for round_ in range(2):
+        eager.storage, captured.storage = _clone_storage(storage), _clone_storage(storage)
+        torch.manual_seed(round_)
+        expected = eager.update()
+        torch.manual_seed(round_)
+        got = captured.update()
+        assert captured._update_graph is not None
+        assert got == pytest.approx(expected, rel=1e-4, abs=1e-6)
+        assert captured.learning_rate == pytest.approx(eager.learning_rate, rel=1e-5)
+        assert all(torch.allclose(a, b, rtol=1e-4, atol=1e-6) for a, b in zip(chain_params(eager), chain_params(captured)))
+
+
+def _clone_storage(storage):
+    import copy
+
+    return copy.deepcopy(storage)
+
+
+def test_training_with_the_captured_update(tmp_path):
+    from legged_lab.tasks import registry
+
+    env_cfg, train_cfg = registry.get_cfgs("cubebot")
+    env_cfg.env.num_envs = 256
+    train_cfg.algorithm.capture_update = True
+    env = registry.make_env("cubebot", None, env_cfg=env_cfg)[0]
+    runner, _, log_dir = registry.make_alg_runner(env, "cubebot", None, train_cfg=train_cfg, log_root=tmp_path)
+    runner.learn(3)
+    assert runner.alg._update_graph is not None
+    assert all(torch.isfinite(p).all() for p in runner.alg.actor.parameters())
+    assert any(log_dir.glob("model_*.pt"))

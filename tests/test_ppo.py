@@ -29,25 +29,25 @@ def _cfg(class_name: str, desired_kl: float) -> dict:
     }
 
 
-def _obs(gen: torch.Generator) -> TensorDict:
-    return TensorDict({"policy": torch.randn(NUM_ENVS, OBS, generator=gen)}, batch_size=[NUM_ENVS])
+def _obs(gen: torch.Generator, device: str) -> TensorDict:
+    return TensorDict({"policy": torch.randn(NUM_ENVS, OBS, generator=gen).to(device)}, batch_size=[NUM_ENVS])
 
 
-def _filled_pair(desired_kl: float) -> tuple[PPO, SyncFreePPO]:
+def _filled_pair(desired_kl: float, device: str = "cpu") -> tuple[PPO, SyncFreePPO]:
     """Two algorithms with the same weights and the same stored rollout."""
     env = SimpleNamespace(num_envs=NUM_ENVS, num_actions=ACTIONS)
     gen = torch.Generator().manual_seed(0)
-    obs = _obs(gen)
+    obs = _obs(gen, device)
     torch.manual_seed(0)
-    reference = PPO.construct_algorithm(obs, env, _cfg("PPO", desired_kl), "cpu")
+    reference = PPO.construct_algorithm(obs, env, _cfg("PPO", desired_kl), device)
     torch.manual_seed(0)
-    ours = SyncFreePPO.construct_algorithm(obs, env, _cfg("legged_lab.algorithms.ppo:SyncFreePPO", desired_kl), "cpu")
+    ours = SyncFreePPO.construct_algorithm(obs, env, _cfg("legged_lab.algorithms.ppo:SyncFreePPO", desired_kl), device)
     for _ in range(STEPS):
         reference.act(obs)
-        obs = _obs(gen)
-        rewards = torch.randn(NUM_ENVS, generator=gen)
-        dones = (torch.rand(NUM_ENVS, generator=gen) < 0.1).float()
-        reference.process_env_step(obs, rewards, dones, {"time_outs": torch.zeros(NUM_ENVS)})
+        obs = _obs(gen, device)
+        rewards = torch.randn(NUM_ENVS, generator=gen).to(device)
+        dones = (torch.rand(NUM_ENVS, generator=gen) < 0.1).float().to(device)
+        reference.process_env_step(obs, rewards, dones, {"time_outs": torch.zeros(NUM_ENVS, device=device)})
     reference.compute_returns(obs)
     ours.storage = copy.deepcopy(reference.storage)
     return reference, ours
@@ -137,3 +137,46 @@ def test_optimizer_states_load_across_the_two_algorithms():
     ours.update()
     assert any(not torch.equal(a, b) for a, b in zip(before, chain_params(ours)))
     assert ours.optimizer.state[next(iter(ours.actor.parameters()))]["step"].item() == 3 * 12  # three updates of 12 mini-batches, one state
+
+
+def _fake_cuda_graph(step, reset, device, warmup_steps=3):
+    """A stand-in for capture_cuda_graph on the CPU: the same warm-up calls, and a replay that reruns the
+    recorded step on the same static buffers with fresh gradients, which is what a graph replay does."""
+    for _ in range(warmup_steps):
+        reset()
+        step()
+    reset()
+    return SimpleNamespace(replay=lambda: (reset(), step()))
+
+
+@pytest.mark.parametrize("normalize_per_mini_batch", [False, True])
+def test_captured_update_matches_the_eager_one(monkeypatch, normalize_per_mini_batch):
+    """The captured path's bookkeeping (static mini-batch gathers in rsl-rl's permutation, warm-up
+    steps undone, recapture after an optimizer-state load) gives the eager update's result. The CUDA
+    graph itself is checked against eager on a GPU in tests/test_graph_step.py."""
+    import legged_lab.algorithms.ppo as ppo_module
+
+    monkeypatch.setattr(ppo_module, "CAPTURE_DEVICES", ("cpu",))
+    monkeypatch.setattr(ppo_module, "capture_cuda_graph", _fake_cuda_graph)
+    _, eager = _filled_pair(0.01)
+    _, captured = _filled_pair(0.01)
+    captured.capture_update = True
+    eager.normalize_advantage_per_mini_batch = captured.normalize_advantage_per_mini_batch = normalize_per_mini_batch
+    storage = copy.deepcopy(eager.storage)
+    graphs = []
+    for round_ in range(2):  # the second update reuses the graph (same optimizer state tensors)
+        eager.storage, captured.storage = copy.deepcopy(storage), copy.deepcopy(storage)
+        torch.manual_seed(round_)
+        expected = eager.update()
+        torch.manual_seed(round_)
+        got = captured.update()
+        assert got == pytest.approx(expected, rel=1e-5, abs=1e-7)
+        assert captured.learning_rate == pytest.approx(eager.learning_rate, rel=1e-6)
+        assert all(torch.allclose(a, b, rtol=1e-5, atol=1e-7) for a, b in zip(chain_params(eager), chain_params(captured)))
+        graphs.append(captured._update_graph)
+    assert graphs[0] is graphs[1]  # captured once
+    graph = graphs[1]
+    captured.optimizer.load_state_dict(eager.optimizer.state_dict())  # a resume: new state tensors
+    captured.storage = copy.deepcopy(storage)
+    captured.update()
+    assert captured._update_graph is not graph

@@ -13,6 +13,10 @@ stay on the device and reach the host in one read at the end of the update, acti
 without sampling. The arithmetic of the update is rsl-rl's (``tests/test_ppo.py`` runs both from one
 state and compares).
 
+With ``capture_update`` (experimental, CUDA only) each mini-batch step (forward, backward, gradient
+clipping, Adam step, learning-rate adaptation) is recorded once as a CUDA graph and replayed per
+mini-batch on static buffers, which removes the launch cost of its few hundred kernels.
+
 Configurations this does not cover (recurrent models, RND, symmetry, multi-GPU, mixed precision)
 run rsl-rl's own update unchanged.
 """
@@ -24,17 +28,45 @@ from itertools import chain
 import torch
 from rsl_rl.algorithms import PPO
 from rsl_rl.modules.distribution import GaussianDistribution
+from rsl_rl.storage.rollout_storage import RolloutStorage
 from rsl_rl.utils import compile_model
+from tensordict import TensorDict
+
+CAPTURE_DEVICES = ("cuda",)
+
+
+def capture_cuda_graph(step, reset, device, warmup_steps: int = 3):
+    """A CUDA graph of step() (torch's whole-network recipe): warm-up calls on a side stream, then
+    reset() (gradients to None, so that the graph's backward writes them afresh) and the capture."""
+    side = torch.cuda.Stream(device)
+    side.wait_stream(torch.cuda.current_stream(device))
+    with torch.cuda.stream(side):
+        for _ in range(warmup_steps):
+            reset()
+            step()
+    torch.cuda.current_stream(device).wait_stream(side)
+    reset()
+    graph = torch.cuda.CUDAGraph()
+    with torch.cuda.graph(graph):
+        step()
+    return graph
 
 
 class SyncFreePPO(PPO):
-    def __init__(self, actor, critic, storage, *args, optimizer: str = "adam", **kwargs) -> None:
+    def __init__(self, actor, critic, storage, *args, optimizer: str = "adam", capture_update: bool = False,
+                 **kwargs) -> None:
         super().__init__(actor, critic, storage, *args, optimizer=optimizer, **kwargs)
         if optimizer == "adam":
             # One fused kernel per step instead of rsl-rl's foreach Adam, and it takes a tensor lr.
             self.optimizer = torch.optim.Adam(
                 chain(self.actor.parameters(), self.critic.parameters()), lr=self.learning_rate, fused=True)
         self._lr = torch.tensor(float(self.learning_rate), device=self.device)
+        self._sums: torch.Tensor | None = None
+        # Experimental (see docs/performance.md): replay each mini-batch step as one CUDA graph.
+        self.capture_update = capture_update
+        self._update_graph: torch.cuda.CUDAGraph | None = None
+        self._graph_state: list[int] = []
+        self._static: dict[str, torch.Tensor] = {}
 
     def compile(self, mode: str | None = None) -> None:
         """Compile the MLPs in place (``nn.Module.compile``): act and update call the models' parts, and
@@ -73,50 +105,18 @@ class SyncFreePPO(PPO):
     def update(self) -> dict[str, float]:
         if not self._sync_free():
             return super().update()
-        adaptive = self.desired_kl is not None and self.schedule == "adaptive"
         self._lr.fill_(self.learning_rate)  # a checkpoint load or the user may have changed it
         for group in self.optimizer.param_groups:
             group["lr"] = self._lr
-        sums = torch.zeros(3, device=self.device)  # value loss, surrogate loss, entropy
-
-        for batch in self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs):
-            if self.normalize_advantage_per_mini_batch:
-                with torch.no_grad():
-                    batch.advantages = (batch.advantages - batch.advantages.mean()) / (batch.advantages.std() + 1e-8)
-            self._refresh_distribution(batch.observations)
-            actions_log_prob = self.actor.get_output_log_prob(batch.actions)
-            values = self.critic(batch.observations, masks=batch.masks, hidden_state=batch.hidden_states[1])
-            entropy = self.actor.output_entropy
-
-            if adaptive:
-                with torch.no_grad():
-                    kl_mean = self.actor.get_kl_divergence(
-                        batch.old_distribution_params, self.actor.output_distribution_params).mean()
-                    lowered = (self._lr / 1.5).clamp(min=1e-5)
-                    raised = (self._lr * 1.5).clamp(max=1e-2)
-                    self._lr.copy_(torch.where(kl_mean > self.desired_kl * 2.0, lowered,
-                                               torch.where((kl_mean < self.desired_kl / 2.0) & (kl_mean > 0.0),
-                                                           raised, self._lr)))
-
-            ratio = torch.exp(actions_log_prob - torch.squeeze(batch.old_actions_log_prob))
-            advantages = torch.squeeze(batch.advantages)
-            surrogate = -advantages * ratio
-            surrogate_clipped = -advantages * torch.clamp(ratio, 1.0 - self.clip_param, 1.0 + self.clip_param)
-            surrogate_loss = torch.max(surrogate, surrogate_clipped).mean()
-            if self.use_clipped_value_loss:
-                value_clipped = batch.values + (values - batch.values).clamp(-self.clip_param, self.clip_param)
-                value_loss = torch.max((values - batch.returns).pow(2), (value_clipped - batch.returns).pow(2)).mean()
-            else:
-                value_loss = (batch.returns - values).pow(2).mean()
-            entropy_mean = entropy.mean()
-            loss = surrogate_loss + self.value_loss_coef * value_loss - self.entropy_coef * entropy_mean
-
-            self.optimizer.zero_grad()
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
-            torch.nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
-            self.optimizer.step()
-            sums += torch.stack([value_loss, surrogate_loss, entropy_mean]).detach()
+        if self._sums is None:
+            self._sums = torch.zeros(3, device=self.device)  # value loss, surrogate loss, entropy
+        self._sums.zero_()
+        if self.capture_update and torch.device(self.device).type in CAPTURE_DEVICES:
+            self._captured_update()
+        else:
+            for batch in self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs):
+                self.optimizer.zero_grad()
+                self._mini_batch_step(batch)
 
         obs = self.storage.observations.flatten(0, 1)
         self.actor.update_normalization(obs)
@@ -124,9 +124,123 @@ class SyncFreePPO(PPO):
 
         # The update's one host read: learning rate and mean losses together.
         num_updates = self.num_learning_epochs * self.num_mini_batches
-        lr, value, surrogate, entropy_value = torch.cat([self._lr.view(1), sums / num_updates]).tolist()
+        lr, value, surrogate, entropy = torch.cat([self._lr.view(1), self._sums / num_updates]).tolist()
         self.learning_rate = lr
         for group in self.optimizer.param_groups:
             group["lr"] = lr  # checkpoints keep a plain float, loadable by rsl-rl's own PPO
         self.storage.clear()
-        return {"value": value, "surrogate": surrogate, "entropy": entropy_value}
+        return {"value": value, "surrogate": surrogate, "entropy": entropy}
+
+    def _mini_batch_step(self, batch) -> None:
+        """rsl-rl's PPO step on one mini-batch (gradients must be zero or None), adding the losses to
+        self._sums. Only tensor work: it is also what the captured update records."""
+        advantages = batch.advantages  # not written back: a captured batch must keep its static buffers
+        if self.normalize_advantage_per_mini_batch:
+            with torch.no_grad():
+                advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+        self._refresh_distribution(batch.observations)
+        actions_log_prob = self.actor.get_output_log_prob(batch.actions)
+        values = self.critic(batch.observations, masks=batch.masks, hidden_state=batch.hidden_states[1])
+        entropy = self.actor.output_entropy.mean()
+
+        if self.desired_kl is not None and self.schedule == "adaptive":
+            with torch.no_grad():
+                kl_mean = self.actor.get_kl_divergence(
+                    batch.old_distribution_params, self.actor.output_distribution_params).mean()
+                lowered = (self._lr / 1.5).clamp(min=1e-5)
+                raised = (self._lr * 1.5).clamp(max=1e-2)
+                self._lr.copy_(torch.where(kl_mean > self.desired_kl * 2.0, lowered,
+                                           torch.where((kl_mean < self.desired_kl / 2.0) & (kl_mean > 0.0),
+                                                       raised, self._lr)))
+
+        ratio = torch.exp(actions_log_prob - torch.squeeze(batch.old_actions_log_prob))
+        advantages = torch.squeeze(advantages)
+        surrogate = -advantages * ratio
+        surrogate_clipped = -advantages * torch.clamp(ratio, 1.0 - self.clip_param, 1.0 + self.clip_param)
+        surrogate_loss = torch.max(surrogate, surrogate_clipped).mean()
+        if self.use_clipped_value_loss:
+            value_clipped = batch.values + (values - batch.values).clamp(-self.clip_param, self.clip_param)
+            value_loss = torch.max((values - batch.returns).pow(2), (value_clipped - batch.returns).pow(2)).mean()
+        else:
+            value_loss = (batch.returns - values).pow(2).mean()
+        loss = surrogate_loss + self.value_loss_coef * value_loss - self.entropy_coef * entropy
+
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
+        torch.nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
+        self.optimizer.step()
+        self._sums += torch.stack([value_loss, surrogate_loss, entropy]).detach()
+
+    # ---------------------------------------------------------------------------------------------
+    # captured update (capture_update=True, CUDA only)
+    def _captured_update(self) -> None:
+        """The eager loop's mini-batches, each gathered into static buffers and run as one CUDA graph
+        replay of _mini_batch_step (the same permutation as rsl-rl's generator: same RNG draw)."""
+        st = self.storage
+        mini_batch_size = st.num_envs * st.num_transitions_per_env // self.num_mini_batches
+        indices = torch.randperm(self.num_mini_batches * mini_batch_size, device=self.device)
+        sources = self._flat_rollout()
+        if self._update_graph is None or self._graph_state != self._optimizer_state_ids():
+            self._capture_update(sources, indices[:mini_batch_size])
+        for _ in range(self.num_learning_epochs):
+            for i in range(self.num_mini_batches):
+                self._gather(sources, indices[i * mini_batch_size:(i + 1) * mini_batch_size])
+                self._update_graph.replay()
+
+    def _flat_rollout(self) -> dict[str, torch.Tensor]:
+        """The rollout's fields as (steps * envs, ...) views, named as in the static mini-batch."""
+        st = self.storage
+        fields = {f"obs/{k}": v for k, v in st.observations.items()}
+        fields.update(actions=st.actions, values=st.values, returns=st.returns, advantages=st.advantages,
+                      old_actions_log_prob=st.actions_log_prob)
+        fields.update({f"old_param/{i}": p for i, p in enumerate(st.distribution_params)})
+        return {k: v.flatten(0, 1) for k, v in fields.items()}
+
+    def _gather(self, sources: dict, idx: torch.Tensor) -> None:
+        for key, src in sources.items():
+            torch.index_select(src, 0, idx, out=self._static[key])
+
+    def _static_batch(self) -> RolloutStorage.Batch:
+        s = self._static
+        n = s["actions"].shape[0]
+        obs = TensorDict({k[4:]: v for k, v in s.items() if k.startswith("obs/")}, batch_size=[n])
+        params = tuple(s[k] for k in sorted(k for k in s if k.startswith("old_param/")))
+        return RolloutStorage.Batch(observations=obs, actions=s["actions"], values=s["values"],
+                                    advantages=s["advantages"], returns=s["returns"],
+                                    old_actions_log_prob=s["old_actions_log_prob"], old_distribution_params=params)
+
+    def _optimizer_state_ids(self) -> list[int]:
+        """Identity of the tensors the graph reads and writes: a checkpoint load replaces them."""
+        state = [t for st in self.optimizer.state.values() for t in st.values() if torch.is_tensor(t)]
+        return [id(t) for t in [*self.actor.parameters(), *self.critic.parameters(), *state]]
+
+    def _capture_update(self, sources: dict, first_idx: torch.Tensor) -> None:
+        """Record _mini_batch_step as a CUDA graph. Capturing needs warm-up steps on a side stream, which
+        move the weights, the optimizer's moments and the learning rate: all are restored after."""
+        for group in self.optimizer.param_groups:
+            group["capturable"] = True  # fused Adam keeps its step counter on the device
+        self._static = {k: torch.empty((first_idx.numel(), *v.shape[1:]), dtype=v.dtype, device=v.device)
+                        for k, v in sources.items()}
+        self._gather(sources, first_idx)
+        batch = self._static_batch()
+        params = [*self.actor.parameters(), *self.critic.parameters()]
+        saved_params = [p.detach().clone() for p in params]
+        had_state = bool(self.optimizer.state)
+        saved_state = {p: {k: v.clone() for k, v in st.items()} for p, st in self.optimizer.state.items()}
+        saved_lr, saved_sums = self._lr.clone(), self._sums.clone()
+
+        self._update_graph = capture_cuda_graph(lambda: self._mini_batch_step(batch),
+                                                lambda: self.optimizer.zero_grad(set_to_none=True), self.device)
+
+        with torch.no_grad():
+            for p, saved in zip(params, saved_params):
+                p.copy_(saved)
+            for p, st in self.optimizer.state.items():
+                for k, v in st.items():
+                    if not had_state:
+                        v.zero_()  # a fresh Adam: zero moments, step 0
+                    else:
+                        v.copy_(saved_state[p][k])
+            self._lr.copy_(saved_lr)
+            self._sums.copy_(saved_sums)
+        self._graph_state = self._optimizer_state_ids()

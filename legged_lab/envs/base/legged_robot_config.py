@@ -225,6 +225,9 @@ class LeggedRobotCfgPPO(BaseConfig):
         # rsl-rl's PPO without its host reads per env step and per mini-batch (same update arithmetic;
         # "PPO" selects rsl-rl's own).
         class_name = "legged_lab.algorithms.ppo:SyncFreePPO"
+        # SyncFreePPO on CUDA: run each mini-batch step as one CUDA graph replay. Experimental: checked
+        # against the eager update on a GPU by tests/test_graph_step.py, not yet in a full training run.
+        capture_update = False
         value_loss_coef = 1.0
         use_clipped_value_loss = True
         clip_param = 0.2
@@ -243,6 +246,9 @@ def train_cfg_to_rsl_rl(train_cfg: LeggedRobotCfgPPO) -> dict:
     """The flat dict rsl-rl's OnPolicyRunner expects."""
     d = train_cfg.to_dict()
     runner = d.pop("runner")
+    algorithm = dict(d["algorithm"])
+    if not algorithm.get("capture_update"):
+        algorithm.pop("capture_update", None)  # only SyncFreePPO takes it; rsl-rl's PPO rejects unknown keys
     out = {
         "num_steps_per_env": runner["num_steps_per_env"],
         "save_interval": runner["save_interval"],
@@ -254,6 +260,6 @@ def train_cfg_to_rsl_rl(train_cfg: LeggedRobotCfgPPO) -> dict:
         "obs_groups": d["obs_groups"],
         "actor": d["actor"],
         "critic": d["critic"],
-        "algorithm": d["algorithm"],
+        "algorithm": algorithm,
     }
     return out
