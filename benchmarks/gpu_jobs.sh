@@ -43,7 +43,7 @@ case "$1" in
     # with the eager runs in docs/results.md: learning curves, final metrics, wall time.
     for task in anymal_flat cubebot; do
       /usr/bin/time -f "$task wall %e s" timeout ${2:-280} python scripts/train.py --task=$task --headless --log_root /tmp/logs \
-        --run_name captured --set train.algorithm.capture_update=True sim.capture_env_step=True 2>&1 | quiet > "$OUT/${task}_captured.log"
+        --run_name captured --set train.algorithm.capture_update=True --set sim.capture_env_step=True 2>&1 | quiet > "$OUT/${task}_captured.log"
       grep -E "wall|Steps per second|tracking_lin_vel|corner_height|Learning time|Collection time" "$OUT/${task}_captured.log" | tail -6
     done
     python scripts/evaluate.py --task=cubebot --log_root /tmp/logs --episodes 1000 2>&1 | quiet | grep -E "corner|standing"

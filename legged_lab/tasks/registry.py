@@ -202,6 +202,7 @@ def make_alg_runner(env, name: str, args=None, train_cfg: LeggedRobotCfgPPO | No
         env_cfg_unused, train_cfg = get_cfgs(name)
         if args is not None:
             update_cfgs_from_args(env_cfg_unused, train_cfg, args)
+    rsl_rl_cfg = train_cfg_to_rsl_rl(train_cfg)  # its errors come before anything is written
     log_root = log_root or (getattr(args, "log_root", None) if args is not None else None)
     root = experiment_dir(train_cfg, log_root)
     resume_path = None
@@ -217,7 +218,7 @@ def make_alg_runner(env, name: str, args=None, train_cfg: LeggedRobotCfgPPO | No
             log_dir = log_dir.with_name(f"{log_dir.name.split('__')[0]}__{suffix}")
             suffix += 1
         save_configs(log_dir, resolve_name(name), env.cfg, train_cfg)
-    runner = OnPolicyRunner(env, train_cfg_to_rsl_rl(train_cfg), str(log_dir) if log_dir else None,
+    runner = OnPolicyRunner(env, rsl_rl_cfg, str(log_dir) if log_dir else None,
                             device=str(env.device))
     defer_episode_bookkeeping(runner.logger)
     if resume_path is not None:

@@ -6,7 +6,9 @@ A robot subclasses both and overrides a few fields (see ``configs/anymal_c.py``)
 
 from __future__ import annotations
 
-from legged_lab.utils.config import BaseConfig
+from legged_lab.utils.config import BaseConfig, ConfigError
+
+SYNC_FREE_PPO = "legged_lab.algorithms.ppo:SyncFreePPO"
 
 
 class LeggedRobotCfg(BaseConfig):
@@ -224,7 +226,7 @@ class LeggedRobotCfgPPO(BaseConfig):
     class algorithm:
         # rsl-rl's PPO without its host reads per env step and per mini-batch (same update arithmetic;
         # "PPO" selects rsl-rl's own).
-        class_name = "legged_lab.algorithms.ppo:SyncFreePPO"
+        class_name = SYNC_FREE_PPO
         # SyncFreePPO on CUDA: run each mini-batch step as one CUDA graph replay. Experimental: checked
         # against the eager update on a GPU by tests/test_graph_step.py, not yet in a full training run.
         capture_update = False
@@ -249,6 +251,9 @@ def train_cfg_to_rsl_rl(train_cfg: LeggedRobotCfgPPO) -> dict:
     algorithm = dict(d["algorithm"])
     if not algorithm.get("capture_update"):
         algorithm.pop("capture_update", None)  # only SyncFreePPO takes it; rsl-rl's PPO rejects unknown keys
+    elif not str(algorithm["class_name"]).endswith("SyncFreePPO"):
+        raise ConfigError(f"algorithm.capture_update=True needs algorithm.class_name={SYNC_FREE_PPO} "
+                          f"(the default), not {algorithm['class_name']!r}: set one or the other")
     out = {
         "num_steps_per_env": runner["num_steps_per_env"],
         "save_interval": runner["save_interval"],
