@@ -57,12 +57,14 @@ def test_training_with_the_captured_step(tmp_path):
     assert torch.isfinite(env.rew_buf).all()
 
 
-def test_captured_ppo_update_matches_the_eager_one():
-    """algorithm.capture_update: each mini-batch step replayed as a CUDA graph gives the eager update."""
+@pytest.mark.parametrize("obs_normalization", [False, True])
+def test_captured_ppo_update_matches_the_eager_one(obs_normalization):
+    """algorithm.capture_update: each mini-batch step replayed as a CUDA graph gives the eager update,
+    also in the second update, after the normalizer statistics (read by the graph) have changed."""
     from test_ppo import _filled_pair, chain_params
 
-    _, eager = _filled_pair(0.01, device="cuda")
-    _, captured = _filled_pair(0.01, device="cuda")
+    _, eager = _filled_pair(0.01, device="cuda", obs_normalization=obs_normalization)
+    _, captured = _filled_pair(0.01, device="cuda", obs_normalization=obs_normalization)
     captured.capture_update = True
     storage = eager.storage
     for round_ in range(2):

@@ -14,8 +14,9 @@ from legged_lab.algorithms.ppo import SyncFreePPO
 NUM_ENVS, STEPS, OBS, ACTIONS = 16, 8, 10, 3
 
 
-def _cfg(class_name: str, desired_kl: float) -> dict:
-    mlp = {"class_name": "MLPModel", "hidden_dims": [32, 32], "activation": "elu", "obs_normalization": False}
+def _cfg(class_name: str, desired_kl: float, obs_normalization: bool = False) -> dict:
+    mlp = {"class_name": "MLPModel", "hidden_dims": [32, 32], "activation": "elu",
+           "obs_normalization": obs_normalization}
     return {
         "num_steps_per_env": STEPS,
         "obs_groups": {"actor": ["policy"], "critic": ["policy"]},
@@ -33,15 +34,16 @@ def _obs(gen: torch.Generator, device: str) -> TensorDict:
     return TensorDict({"policy": torch.randn(NUM_ENVS, OBS, generator=gen).to(device)}, batch_size=[NUM_ENVS])
 
 
-def _filled_pair(desired_kl: float, device: str = "cpu") -> tuple[PPO, SyncFreePPO]:
+def _filled_pair(desired_kl: float, device: str = "cpu", obs_normalization: bool = False) -> tuple[PPO, SyncFreePPO]:
     """Two algorithms with the same weights and the same stored rollout."""
     env = SimpleNamespace(num_envs=NUM_ENVS, num_actions=ACTIONS)
     gen = torch.Generator().manual_seed(0)
     obs = _obs(gen, device)
     torch.manual_seed(0)
-    reference = PPO.construct_algorithm(obs, env, _cfg("PPO", desired_kl), device)
+    reference = PPO.construct_algorithm(obs, env, _cfg("PPO", desired_kl, obs_normalization), device)
     torch.manual_seed(0)
-    ours = SyncFreePPO.construct_algorithm(obs, env, _cfg("legged_lab.algorithms.ppo:SyncFreePPO", desired_kl), device)
+    ours = SyncFreePPO.construct_algorithm(
+        obs, env, _cfg("legged_lab.algorithms.ppo:SyncFreePPO", desired_kl, obs_normalization), device)
     for _ in range(STEPS):
         reference.act(obs)
         obs = _obs(gen, device)
@@ -105,6 +107,24 @@ def test_act_samples_the_policy_distribution_without_host_reads():
     assert torch.allclose(mean, reference.actor.distribution.mean)
     log_prob = torch.distributions.Normal(mean, std).log_prob(actions).sum(-1)
     assert torch.allclose(ours.transition.actions_log_prob.squeeze(-1), log_prob, atol=1e-5)
+
+
+def test_normalizer_buffers_are_updated_in_place():
+    """Observation normalization (cubebot uses it): the same statistics as rsl-rl's, in the same tensors
+    (a captured update keeps reading the tensors it was recorded with)."""
+    reference, ours = _filled_pair(0.01, obs_normalization=True)
+    buffers = {name: buf for name, buf in ours.actor.named_buffers()}
+    torch.manual_seed(1)
+    reference.update()
+    torch.manual_seed(1)
+    ours.update()
+    for name, buf in ours.actor.named_buffers():
+        assert buf is buffers[name], name
+    expected = dict(reference.actor.named_buffers())
+    assert "obs_normalizer._std" in expected
+    for name, buf in ours.actor.named_buffers():
+        assert torch.allclose(buf, expected[name], rtol=1e-5), name
+    assert all(torch.allclose(a, b, rtol=1e-4, atol=1e-6) for a, b in zip(chain_params(reference), chain_params(ours)))
 
 
 def test_update_resumes_from_a_changed_learning_rate():

@@ -118,9 +118,7 @@ class SyncFreePPO(PPO):
                 self.optimizer.zero_grad()
                 self._mini_batch_step(batch)
 
-        obs = self.storage.observations.flatten(0, 1)
-        self.actor.update_normalization(obs)
-        self.critic.update_normalization(obs)
+        self._update_normalization_in_place(self.storage.observations.flatten(0, 1))
 
         # The update's one host read: learning rate and mean losses together.
         num_updates = self.num_learning_epochs * self.num_mini_batches
@@ -130,6 +128,20 @@ class SyncFreePPO(PPO):
             group["lr"] = lr  # checkpoints keep a plain float, loadable by rsl-rl's own PPO
         self.storage.clear()
         return {"value": value, "surrogate": surrogate, "entropy": entropy}
+
+    def _update_normalization_in_place(self, obs) -> None:
+        """rsl-rl's normalizer update, but every buffer stays the same tensor: EmpiricalNormalization
+        assigns a new ``_std``, and a captured update would go on reading the old one."""
+        modules = [m for model in (self.actor, self.critic) for m in model.modules()]
+        before = [(m, name, buf) for m in modules for name, buf in m._buffers.items() if buf is not None]
+        self.actor.update_normalization(obs)
+        self.critic.update_normalization(obs)
+        with torch.no_grad():
+            for module, name, buf in before:
+                new = module._buffers[name]
+                if new is not buf:
+                    buf.copy_(new)
+                    module._buffers[name] = buf
 
     def _mini_batch_step(self, batch) -> None:
         """rsl-rl's PPO step on one mini-batch (gradients must be zero or None), adding the losses to
