@@ -196,6 +196,7 @@ def test_captured_update_matches_the_eager_one(monkeypatch, normalize_per_mini_b
         graphs.append(captured._update_graph)
     assert graphs[0] is graphs[1]  # captured once
     graph = graphs[1]
+    assert not captured.optimizer.param_groups[0]["capturable"]  # checkpoints load on the CPU too
     captured.optimizer.load_state_dict(eager.optimizer.state_dict())  # a resume: new state tensors
     captured.storage = copy.deepcopy(storage)
     captured.update()

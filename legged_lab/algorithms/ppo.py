@@ -125,7 +125,10 @@ class SyncFreePPO(PPO):
         lr, value, surrogate, entropy = torch.cat([self._lr.view(1), self._sums / num_updates]).tolist()
         self.learning_rate = lr
         for group in self.optimizer.param_groups:
-            group["lr"] = lr  # checkpoints keep a plain float, loadable by rsl-rl's own PPO
+            # Checkpoints keep rsl-rl's plain settings (a float lr, not capturable: loadable anywhere);
+            # a recorded graph does not read them.
+            group["lr"] = lr
+            group["capturable"] = False
         self.storage.clear()
         return {"value": value, "surrogate": surrogate, "entropy": entropy}
 
@@ -230,7 +233,7 @@ class SyncFreePPO(PPO):
         """Record _mini_batch_step as a CUDA graph. Capturing needs warm-up steps on a side stream, which
         move the weights, the optimizer's moments and the learning rate: all are restored after."""
         for group in self.optimizer.param_groups:
-            group["capturable"] = True  # fused Adam keeps its step counter on the device
+            group["capturable"] = True  # for the capture itself; the replays do not read it
         self._static = {k: torch.empty((first_idx.numel(), *v.shape[1:]), dtype=v.dtype, device=v.device)
                         for k, v in sources.items()}
         self._gather(sources, first_idx)
