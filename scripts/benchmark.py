@@ -20,6 +20,7 @@ measures only (1), for quick A/B runs of simulator settings.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import platform
 import subprocess
@@ -107,6 +108,10 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
     env_cfg.env.num_envs = num_envs
     dev = torch.device(device)
     cuda = dev.type == "cuda"
+    if cuda:  # the previous configuration's env must be gone, or its freeing reads as negative memory here
+        gc.collect()
+        wp.synchronize_device(device)
+        torch.cuda.synchronize(dev)
     warp_before = wp.get_mempool_used_mem_current(device) if cuda else 0
     torch_before = torch.cuda.memory_allocated(dev) if cuda else 0
     t0 = time.perf_counter()
