@@ -80,8 +80,10 @@ case "$1" in
     cp "$run"/plots/play_*.png "$OUT/cubebot_play_plot.png"
     tar czf "$OUT/cubebot_run.tgz" -C /tmp/logs cubebot ;;
   study)
+    # STUDY_SET=KEY=VALUE (one override) is passed to the four trainings, e.g. a speed switch.
     /usr/bin/time -f "wall %e s" timeout ${3:-480} python scripts/cubebot_study.py --parallel --log_root /tmp/logs \
-      --output "$OUT/cubebot_study" ${2:+--max_iterations $2} 2>&1 | quiet > "$OUT/study.log"; tail -8 "$OUT/study.log"
+      --output "$OUT/cubebot_study" ${2:+--max_iterations $2} ${STUDY_SET:+--set $STUDY_SET} 2>&1 | quiet > "$OUT/study.log"
+    tail -8 "$OUT/study.log"
     mkdir -p /tmp/study_play
     for m in 0 0.1 0.5 1; do
       (timeout 150 python scripts/play.py --task=cubebot_penalty_$m --headless --log_root /tmp/logs 2>&1 | quiet | tail -2
