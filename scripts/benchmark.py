@@ -108,10 +108,6 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
     env_cfg.env.num_envs = num_envs
     dev = torch.device(device)
     cuda = dev.type == "cuda"
-    if cuda:  # the previous configuration's env must be gone, or its freeing reads as negative memory here
-        gc.collect()
-        wp.synchronize_device(device)
-        torch.cuda.synchronize(dev)
     warp_before = wp.get_mempool_used_mem_current(device) if cuda else 0
     torch_before = torch.cuda.memory_allocated(dev) if cuda else 0
     t0 = time.perf_counter()
@@ -228,7 +224,11 @@ def main() -> None:
             results.append(benchmark_one(task, n, device, args.steps, args.iterations, args.set, stages, args.profile))
             print("result " + json.dumps(results[-1]), flush=True)  # kept even if a later run is cut off
             if device.startswith("cuda"):
-                torch.cuda.empty_cache()  # the last env is gone with benchmark_one's frame
+                # Free the finished run's env now (its closures form cycles): freed later, its memory
+                # would read as a negative memory per world in the next run.
+                gc.collect()
+                wp.synchronize_device(device)
+                torch.cuda.empty_cache()
     columns = [  # (heading, key, format); a column shows when its stage ran
         ("physics/s", "physics_steps_per_s", "12.3g"), ("ceiling/s", "ceiling_env_steps_per_s", "12.3g"),
         ("env step/s", "env_steps_per_s", "12.3g"), ("ratio", "env_to_ceiling", "7.2f"),

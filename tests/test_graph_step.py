@@ -1,6 +1,8 @@
 """CUDA graphs (GPU only, skipped without one): the captured env step (sim.capture_env_step) and the
 captured PPO update (algorithm.capture_update) match their eager versions."""
 
+import copy
+
 import pytest
 import torch
 
@@ -68,7 +70,7 @@ def test_captured_ppo_update_matches_the_eager_one(obs_normalization):
     captured.capture_update = True
     storage = eager.storage
     for round_ in range(2):
-        eager.storage, captured.storage = _clone_storage(storage), _clone_storage(storage)
+        eager.storage, captured.storage = copy.deepcopy(storage), copy.deepcopy(storage)
         torch.manual_seed(round_)
         expected = eager.update()
         torch.manual_seed(round_)
@@ -77,12 +79,6 @@ def test_captured_ppo_update_matches_the_eager_one(obs_normalization):
         assert got == pytest.approx(expected, rel=1e-4, abs=1e-6)
         assert captured.learning_rate == pytest.approx(eager.learning_rate, rel=1e-5)
         assert all(torch.allclose(a, b, rtol=1e-4, atol=1e-6) for a, b in zip(chain_params(eager), chain_params(captured)))
-
-
-def _clone_storage(storage):
-    import copy
-
-    return copy.deepcopy(storage)
 
 
 def test_training_with_the_captured_update(tmp_path):

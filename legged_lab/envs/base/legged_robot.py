@@ -400,8 +400,7 @@ class LeggedRobot(VecEnv):
                 "run with --set train.runner.check_for_nan=True to stop at the first such step")
 
     def _post_physics_step_callback(self) -> None:
-        if self.heightfield:
-            self._measure_heights()
+        self._measure_heights()  # (nothing on a plane)
         resample = (self.episode_length_buf % self.resampling_interval) == 0
         self._resample_commands(resample)
         if self.cfg.commands.heading_command:

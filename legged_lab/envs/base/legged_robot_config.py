@@ -177,7 +177,8 @@ class LeggedRobotCfg(BaseConfig):
         njmax = 0  # constraint rows per world; 0 = sized from the model
         use_cuda_graph = True
         # Capture the whole env step (physics and the torch work around it) as one CUDA graph instead
-        # of only the physics. Experimental: not yet measured on a GPU.
+        # of only the physics. Experimental: matches the eager step on a GPU (tests/test_graph_step.py),
+        # not yet compared in a full training run.
         capture_env_step = False
         overflow_check_interval = 500  # steps between host-side checks of contact buffer overflow
 
