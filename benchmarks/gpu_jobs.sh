@@ -3,14 +3,25 @@
 # /tmp/site by ../shared/gpu/pack.sh's unpack step; EGL libraries from .gl/). Usage:
 #   bash benchmarks/gpu_jobs.sh bench|graph_step|ppo_ab|captured|torchrun1|anymal|play_anymal|cubebot|study|seeds|play_best_anymal [args]
 # At most 8 files come back from $OUT per call: each job bundles what it makes into one tarball.
-# Results go to $OUT (logs, PNGs, tarballs of the runs).
+# Results go to $OUT (logs, PNGs, tarballs of the runs). EXTRA_SET="KEY=VALUE ..." adds overrides to every
+# training of the anymal, cubebot, study and seeds jobs (graph_check writes the ones that passed their tests).
 set -uo pipefail
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 MUJOCO_GL=egl
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
 if [ -d .gl ] && [ ! -e /tmp/.gl_done ]; then for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig; touch /tmp/.gl_done; fi
 quiet() { grep --line-buffered -v -E "^Module |^Warp |^   (CUDA|Devices|\"c)|Kernel cache|^ +\(|^\)|Model: |MLP\(|Sequential|Linear\(|ELU\(|Distribution|torchvision|FutureWarning|return cls" ; }
 newest() { ls -d /tmp/logs/$1/*/ | tail -1; }
+extra_set() { for kv in ${EXTRA_SET:-}; do printf -- '--set %s ' "$kv"; done; }
 case "$1" in
+  graph_check)
+    # The CUDA-graph tests, each switch on its own; the switches whose tests pass go to /tmp/extra_set.
+    nvidia-smi --query-gpu=name --format=csv,noheader; lscpu | grep -E "Model name"; : > /tmp/extra_set
+    for check in "not update:sim.capture_env_step=True" "update:train.algorithm.capture_update=True"; do
+      timeout 240 python -m pytest -q tests/test_graph_step.py -k "${check%%:*}" > /tmp/graph_check.txt 2>&1 \
+        && printf '%s ' "${check#*:}" >> /tmp/extra_set
+      tail -20 /tmp/graph_check.txt >> "$OUT/graph_check.log"; tail -1 /tmp/graph_check.txt
+    done
+    echo "EXTRA_SET=$(cat /tmp/extra_set)" ;;
   bench)
     nvidia-smi --query-gpu=name,memory.total --format=csv,noheader
     python scripts/benchmark.py --task anymal_flat cubebot --num_envs ${2:-1024 4096 16384} --profile \
@@ -57,7 +68,7 @@ case "$1" in
     echo "torchrun rc=$?"; grep -E "Learning iteration|Steps per second|error|Error" "$OUT/torchrun1.log" | tail -4 ;;
   anymal)
     /usr/bin/time -f "wall %e s" timeout "${2:-480}" python scripts/train.py --task=anymal_flat --headless \
-      --log_root /tmp/logs 2>&1 | quiet > "$OUT/anymal_train.log"
+      --log_root /tmp/logs $(extra_set) 2>&1 | quiet > "$OUT/anymal_train.log"
     grep -E "wall|Learning iteration|tracking_lin_vel|Steps per second" "$OUT/anymal_train.log" | tail -8
     run=$(newest flat_anymal_c)
     python scripts/plot_training.py "$run" -o "$OUT/anymal_training.png" \
@@ -68,7 +79,8 @@ case "$1" in
     cp "$run"/plots/play_*.png "$OUT/anymal_play_plot.png"
     tar czf "$OUT/anymal_run.tgz" -C /tmp/logs flat_anymal_c ;;
   cubebot)
-    /usr/bin/time -f "wall %e s" python scripts/train.py --task=cubebot --headless --log_root /tmp/logs 2>&1 \
+    /usr/bin/time -f "wall %e s" timeout ${2:-400} python scripts/train.py --task=cubebot --headless --log_root /tmp/logs \
+      $(extra_set) 2>&1 \
       | quiet > "$OUT/cubebot_train.log"
     grep -E "wall|Learning iteration|corner_height|Steps per second|Total steps" "$OUT/cubebot_train.log" | tail -6
     run=$(newest cubebot)
@@ -80,9 +92,8 @@ case "$1" in
     cp "$run"/plots/play_*.png "$OUT/cubebot_play_plot.png"
     tar czf "$OUT/cubebot_run.tgz" -C /tmp/logs cubebot ;;
   study)
-    # STUDY_SET=KEY=VALUE (one override) is passed to the four trainings, e.g. a speed switch.
     /usr/bin/time -f "wall %e s" timeout ${3:-480} python scripts/cubebot_study.py --parallel --log_root /tmp/logs \
-      --output "$OUT/cubebot_study" ${2:+--max_iterations $2} ${STUDY_SET:+--set $STUDY_SET} 2>&1 | quiet > "$OUT/study.log"
+      --output "$OUT/cubebot_study" ${2:+--max_iterations $2} $(extra_set) 2>&1 | quiet > "$OUT/study.log"
     tail -8 "$OUT/study.log"
     mkdir -p /tmp/study_play
     for m in 0 0.1 0.5 1; do
@@ -103,7 +114,7 @@ case "$1" in
       seed=${spec%%:*}; name="seed$seed"; extra=""
       if [[ $spec == *:avg ]]; then name="seed${seed}_frictionavg"; extra="--set domain_rand.friction_average_with_ground=True"; fi
       timeout ${3:-560} python scripts/train.py --task=anymal_flat --headless --log_root /tmp/logs --seed "$seed" \
-        --run_name "$name" $extra 2>&1 | quiet > "/tmp/anymal_$name.log" &
+        --run_name "$name" $extra $(extra_set) 2>&1 | quiet > "/tmp/anymal_$name.log" &
     done
     wait
     runs=""; for d in /tmp/logs/flat_anymal_c/*seed*/; do runs="$runs $(basename "$d" | sed 's/.*_seed/seed/')=$d"; done
