@@ -36,7 +36,10 @@ class AnymalCFlatCfg(LeggedRobotCfg):
             ang_vel_yaw = [-1.5, 1.5]
 
     class domain_rand(LeggedRobotCfg.domain_rand):
+        # legged_gym's range, which PhysX averaged with the ground's 1.0: contacts saw [0.5, 1.25]. Unaveraged,
+        # a sixth of the worlds are near ice (run 3's policy fell in 26 % of the worlds below 0.25, 2-5 % elsewhere).
         friction_range = [0.0, 1.5]
+        friction_average_with_ground = True
         randomize_base_mass = True
         added_mass_range = [-5.0, 5.0]
 
