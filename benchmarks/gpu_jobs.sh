@@ -108,11 +108,11 @@ case "$1" in
       --tags Episode_Reward/corner_height Episode_Reward/wheel_speed 2>&1 | tail -1
     tar czf "$OUT/study_runs.tgz" -C /tmp/logs $(cd /tmp/logs && ls -d cubebot_penalty_*) -C /tmp study_play ;;
   seeds)
-    # Seed spread of the 300-iteration ANYmal target, side by side on one GPU. Each argument is a
-    # seed, or seed:avg for PhysX-style friction averaging (legged_gym's effective friction range).
-    for spec in ${2:-2 3 1:avg 2:avg}; do
+    # Seed spread of the 300-iteration ANYmal target, side by side on one GPU. Each argument is a seed, or
+    # seed:contact for the sampled friction used as the contact's, unaveraged (before session 4's default).
+    for spec in ${2:-2 3}; do
       seed=${spec%%:*}; name="seed$seed"; extra=""
-      if [[ $spec == *:avg ]]; then name="seed${seed}_frictionavg"; extra="--set domain_rand.friction_average_with_ground=True"; fi
+      if [[ $spec == *:contact ]]; then name="seed${seed}_contactfriction"; extra="--set domain_rand.friction_average_with_ground=False"; fi
       timeout ${3:-560} python scripts/train.py --task=anymal_flat --headless --log_root /tmp/logs --seed "$seed" \
         --run_name "$name" $extra $(extra_set) 2>&1 | quiet > "/tmp/anymal_$name.log" &
     done
