@@ -27,12 +27,12 @@ case "$1" in
     # its replay, then the captured-update tests, then CubeBot with every graph whose tests passed, in
     # what is left of a ${2:-570} s call. Seven files come back (the runs' videos are in their tarballs).
     budget=${2:-570}; nvidia-smi --query-gpu=name --format=csv,noheader
-    EXTRA_SET="sim.capture_env_step=True" bash "$0" anymal 300
+    EXTRA_SET="sim.capture_env_step=True" bash "$0" anymal $(( budget < 360 ? budget - 60 : 300 ))
     timeout 90 bash "$0" play_anymal; [ -e "$OUT/anymal_run.tgz" ] || tar czf "$OUT/anymal_run.tgz" -C /tmp/logs flat_anymal_c
     timeout 150 python -m pytest -q tests/test_graph_step.py -k update > /tmp/graph_check.txt 2>&1 \
       && update=" train.algorithm.capture_update=True"
     tail -25 /tmp/graph_check.txt > "$OUT/graph_check.log"; tail -1 /tmp/graph_check.txt
-    EXTRA_SET="sim.capture_env_step=True${update:-}" bash "$0" cubebot $((budget - SECONDS - 80))
+    left=$((budget - SECONDS - 80)); [ $left -gt 100 ] && EXTRA_SET="sim.capture_env_step=True${update:-}" bash "$0" cubebot $left
     [ -e "$OUT/cubebot_run.tgz" ] || tar czf "$OUT/cubebot_run.tgz" -C /tmp/logs cubebot
     rm -f "$OUT"/*_play.mp4 "$OUT"/*_frame.png "$OUT"/*_play_plot.png; echo "core done at ${SECONDS} s" ;;
   bench)
