@@ -97,6 +97,7 @@ class CubeBotCfgPPO(LeggedRobotCfgPPO):
         num_learning_epochs = 8
         num_mini_batches = 4
         entropy_coef = 0.0
+        capture_update = True  # CUDA: 32 small mini-batch steps per update are launch-bound (0.33 -> 0.07 s)
 
 
 register("cubebot", CubeBot, CubeBotCfg, CubeBotCfgPPO)

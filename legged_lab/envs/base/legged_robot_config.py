@@ -176,10 +176,10 @@ class LeggedRobotCfg(BaseConfig):
         nconmax = 0  # contacts per world; 0 = sized from the model
         njmax = 0  # constraint rows per world; 0 = sized from the model
         use_cuda_graph = True
-        # Capture the whole env step (physics and the torch work around it) as one CUDA graph instead
-        # of only the physics. Experimental: matches the eager step on a GPU (tests/test_graph_step.py),
-        # not yet compared in a full training run.
-        capture_env_step = False
+        # Capture the whole env step (physics and the torch work around it) as one CUDA graph instead of
+        # only the physics (CUDA only). Matches the eager step (tests/test_graph_step.py); session 4's
+        # full trainings used it (ANYmal 300 its, CubeBot 610 its on an H100: docs/results.md).
+        capture_env_step = True
         overflow_check_interval = 500  # steps between host-side checks of contact buffer overflow
 
 
@@ -228,8 +228,9 @@ class LeggedRobotCfgPPO(BaseConfig):
         # rsl-rl's PPO without its host reads per env step and per mini-batch (same update arithmetic;
         # "PPO" selects rsl-rl's own).
         class_name = SYNC_FREE_PPO
-        # SyncFreePPO on CUDA: run each mini-batch step as one CUDA graph replay. Experimental: checked
-        # against the eager update on a GPU by tests/test_graph_step.py, not yet in a full training run.
+        # SyncFreePPO on CUDA: run each mini-batch step as one CUDA graph replay. Matches the eager
+        # update on a GPU (tests/test_graph_step.py); CubeBot trains with it (update 0.33 -> 0.07 s per
+        # iteration); off here until an ANYmal training has been compared with it.
         capture_update = False
         value_loss_coef = 1.0
         use_clipped_value_loss = True
