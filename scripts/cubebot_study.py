@@ -32,7 +32,7 @@ def main() -> None:
     p.add_argument("--log_root")
     p.add_argument("--output", default="cubebot_study", help="path stem of the CSV and Markdown table")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="config override for every training and evaluation (e.g. sim.capture_env_step=True)")
+                   help="config override for every training and evaluation (e.g. sim.iterations=4)")
     args = p.parse_args()
     common = [f"--{k}={v}" for k, v in (("device", args.device), ("log_root", args.log_root)) if v]
     common += [arg for override in args.set for arg in ("--set", override)]
