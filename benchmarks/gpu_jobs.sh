@@ -122,7 +122,7 @@ case "$1" in
     # Which change lets CubeBot hold its corner? A PD on the wheels holds it (tests/test_cubebot.py); run 4's
     # policy does not (docs/results.md). Each argument NAME:KEY=VALUE[,KEY=VALUE] is one training, all side
     # by side on the GPU; then each is evaluated over 1000 episodes. Keeps each run's last checkpoint.
-    for spec in ${2:-default: noise0.3:actor.distribution_cfg.init_std=0.3 gain0.02:control.stiffness.wheel=0.02 entropy:algorithm.entropy_coef=0.005}; do
+    for spec in ${2:-default: noise0.3:actor.distribution_cfg.init_std=0.3 noise0.15:actor.distribution_cfg.init_std=0.15 gain0.02:control.stiffness.wheel=0.02}; do
       name=${spec%%:*}; sets=""
       for kv in $(echo "${spec#*:}" | tr ',' ' '); do sets="$sets --set $kv"; done
       /usr/bin/time -f "$name wall %e s" timeout ${3:-400} python scripts/train.py --task=cubebot --headless --log_root /tmp/logs \
