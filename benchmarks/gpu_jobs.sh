@@ -128,7 +128,7 @@ case "$1" in
       --tags Episode_Reward/corner_height Episode_Reward/wheel_speed 2>&1 | tail -1
     tar czf "$OUT/study_runs.tgz" -C /tmp/logs $(cd /tmp/logs && ls -d cubebot_penalty_*) -C /tmp study_play ;;
   cubebot_variants)
-    # Which change lets CubeBot hold its corner? A PD on the wheels holds it (tests/test_cubebot.py); run 4's
+    # Which change lets CubeBot hold its corner? A PD on the wheels holds it (envs/cubebot/corner_balance.py); run 4's
     # policy does not (docs/results.md). Each argument NAME:KEY=VALUE[,KEY=VALUE] is one training, all side
     # by side on the GPU; then each is evaluated over 1000 episodes. Keeps each run's last checkpoint.
     for spec in ${2:-default: noise0.3:actor.distribution_cfg.init_std=0.3 noise0.15:actor.distribution_cfg.init_std=0.15 gain0.02:control.stiffness.wheel=0.02}; do

@@ -9,17 +9,16 @@ other way. Every test sets the state it needs itself, so their order does not ma
 
 from __future__ import annotations
 
-import math
-
 import mujoco
 import numpy as np
 import pytest
 import torch
 
+from legged_lab.envs.cubebot.corner_balance import CornerBalancePD
 from legged_lab.envs.cubebot.cubebot import CubeBot
 from legged_lab.tasks import registry
 from legged_lab.tasks.evaluation import evaluate_policy
-from legged_lab.utils.math import quat_mul, quat_rotate
+from legged_lab.utils.math import quat_rotate
 
 HALF = 0.15  # half the 0.3 m edge: corner centres and wheel anchors sit at +-0.15 m
 BUMPER = 0.03  # corner bumper sphere radius
@@ -339,57 +338,24 @@ def test_episodes_end_on_time_out_only(cube_env):
 
 # ------------------------------------------------------------------------------------------------
 # 5. the corner pose the task asks for is physically holdable with these wheels
-def _tilted_on_corner(env: CubeBot, tilt: torch.Tensor) -> None:
-    """Corner 0 straight above the opposite corner, then tilted by the axis-angle vectors `tilt`."""
-    up = env.corner_offsets[0] / env.corner_offsets[0].norm()
-    z = torch.tensor([0.0, 0.0, 1.0])
-    axis = torch.linalg.cross(up, z)
-    half = 0.5 * math.atan2(float(axis.norm()), float(up @ z))
-    q_up = torch.cat([torch.tensor([math.cos(half)]), axis / axis.norm() * math.sin(half)])
-    angle = tilt.norm(dim=1, keepdim=True)
-    q_tilt = torch.cat([torch.cos(angle / 2), tilt / angle * torch.sin(angle / 2)], dim=1)
-    q = quat_mul(q_tilt, q_up.expand_as(q_tilt))
-    env.root_quat[:] = q
-    corners = quat_rotate(q.unsqueeze(1).expand(-1, 8, 4), env.corner_offsets.expand(len(q), -1, -1))
-    env.root_pos[:] = 0.0
-    env.root_pos[:, 2] = -corners[..., 2].min(dim=1).values + env.bumper_radius + 5e-4
-    env.sim.qvel.zero_()
-    env.sim.forward()
-    env._refresh_base_state()
-
-
-def _corner_heights(env: CubeBot, wheel_torque, steps: int) -> torch.Tensor:
-    """Run `steps` control steps commanding wheel torques through the velocity loop (target = speed +
-    torque / gain, as a policy's action would); corner-0 heights (steps, worlds)."""
-    gain = env.cfg.control.stiffness["wheel"]
+def _corner_heights(env: CubeBot, actions, steps: int) -> torch.Tensor:
+    """Corner-0 heights (steps, worlds) over `steps` control steps of actions()."""
     heights = []
     for _ in range(steps):
-        target = env.dof_vel + wheel_torque(env) / gain
-        env.step((target / env.max_wheel_speed).clamp(-1.0, 1.0))
+        env.step(actions())
         heights.append(env.corner_height.clone())
     return torch.stack(heights)
 
 
 def test_pd_on_the_wheels_holds_the_cube_on_its_corner():
-    """A hand-written PD on the tilt of corner 0 (wheel torques by pseudo-inverse of the wheel axes) holds
-    the cube on its corner from 0.15 rad; with zero wheel torque the same start falls to a face."""
+    """The hand-written PD (wheel torques through the velocity loop) holds the cube on its corner from
+    0.15 rad; with zero wheel torque the same start falls to a face."""
     env = CubeBot(_cubebot_cfg(4), device="cpu")
-    axes = torch.tensor([WHEEL_AXES[name.split("_")[1]] for name in env.dof_names], dtype=torch.float32)
-    up_b = env.corner_offsets[0] / env.corner_offsets[0].norm()
-    z = torch.tensor([0.0, 0.0, 1.0])
-
-    def pd(env):
-        q = env.root_quat
-        error = torch.linalg.cross(quat_rotate(q, up_b.expand(len(q), 3)), z.expand(len(q), 3))
-        torque_on_body = 17.0 * error - 2.4 * _ang_vel_world(env)
-        axes_w = quat_rotate(q.unsqueeze(1).expand(-1, 6, 4), axes.expand(len(q), -1, -1))
-        # a wheel driven with torque T about its axis a pushes the body with -T a
-        return -(torch.linalg.pinv(axes_w.transpose(1, 2)) @ torque_on_body.unsqueeze(-1)).squeeze(-1)
-
+    pd = CornerBalancePD(env)
     tilt = torch.tensor([[0.15, 0.0, 0.0], [0.0, 0.15, 0.0], [-0.1, 0.1, 0.0], [0.0, -0.15, 0.0]])
-    _tilted_on_corner(env, tilt)
-    held = _corner_heights(env, pd, 300)
+    env.place_on_corner(tilt)
+    held = _corner_heights(env, pd.actions, 300)
     assert float(held[-100:].min()) > 0.54  # corner 0 at 0.3 * sqrt(3) + 0.03 = 0.55 m, all worlds
-    _tilted_on_corner(env, tilt)
-    fallen = _corner_heights(env, lambda env: torch.zeros_like(env.dof_vel), 300)
+    env.place_on_corner(tilt)
+    fallen = _corner_heights(env, lambda: pd.actions(torch.zeros_like(env.dof_vel)), 300)
     assert float(fallen[-1].max()) < 0.5

@@ -7,10 +7,12 @@ corner. The base class does the control, resets and bookkeeping; this class chan
 
 from __future__ import annotations
 
+import math
+
 import torch
 
 from legged_lab.envs.base.legged_robot import LeggedRobot
-from legged_lab.utils.math import quat_rotate
+from legged_lab.utils.math import quat_mul, quat_rotate
 
 
 class CubeBot(LeggedRobot):
@@ -34,6 +36,27 @@ class CubeBot(LeggedRobot):
                              self.corner_offsets.unsqueeze(0).expand(self.num_envs, -1, 3))[..., 2].min(dim=1).values
         z = -lowest + self.bumper_radius + self.cfg.init_state.drop_height
         self.root_pos[:, 2] = torch.where(mask, z, self.root_pos[:, 2])
+
+    def place_on_corner(self, tilt: torch.Tensor) -> None:
+        """Every world at rest with corner 0 straight above the opposite corner, then tilted by the
+        axis-angle vectors ``tilt`` (worlds, 3), the lowest bumper touching the floor: the pose the task
+        rewards, for tests and analyses."""
+        up = self.corner_offsets[0] / self.corner_offsets[0].norm()
+        z = torch.tensor([0.0, 0.0, 1.0], device=self.device)
+        axis = torch.linalg.cross(up, z)
+        half = 0.5 * math.atan2(float(axis.norm()), float(up @ z))
+        q_up = torch.cat([torch.tensor([math.cos(half)], device=self.device), axis / axis.norm() * math.sin(half)])
+        angle = tilt.norm(dim=1, keepdim=True).clamp(min=1e-9)
+        q = quat_mul(torch.cat([torch.cos(angle / 2), tilt / angle * torch.sin(angle / 2)], dim=1),
+                     q_up.expand(len(tilt), 4))
+        corners = quat_rotate(q.unsqueeze(1).expand(-1, len(self.corner_offsets), 4),
+                              self.corner_offsets.expand(len(q), -1, -1))
+        self.root_quat[:] = q
+        self.root_pos[:] = 0.0
+        self.root_pos[:, 2] = -corners[..., 2].min(dim=1).values + self.bumper_radius + 5e-4
+        self.sim.qvel.zero_()
+        self.sim.forward()
+        self._refresh_base_state()
 
     @property
     def wheel_speed_normalized(self) -> torch.Tensor:
