@@ -131,7 +131,7 @@ case "$1" in
     # Which change lets CubeBot hold its corner? A PD on the wheels holds it (envs/cubebot/corner_balance.py); run 4's
     # policy does not (docs/results.md). Each argument NAME:KEY=VALUE[,KEY=VALUE] is one training, all side
     # by side on the GPU; then each is evaluated over 1000 episodes. Keeps each run's last checkpoint.
-    for spec in ${2:-default: noise0.3:actor.distribution_cfg.init_std=0.3 noise0.15:actor.distribution_cfg.init_std=0.15 gain0.02:control.stiffness.wheel=0.02}; do
+    for spec in ${2:-default: noise0.3:actor.distribution_cfg.init_std=0.3 noise0.15:actor.distribution_cfg.init_std=0.15 gain0.02:control.stiffness.wheel=0.02 corner0.25:init_state.corner_start_fraction=0.25}; do
       name=${spec%%:*}; sets=""
       for kv in $(echo "${spec#*:}" | tr ',' ' '); do sets="$sets --set $kv"; done
       /usr/bin/time -f "$name wall %e s" timeout ${3:-400} python scripts/train.py --task=cubebot --headless --log_root /tmp/logs \
@@ -147,7 +147,7 @@ case "$1" in
     done | tee "$OUT/cubebot_variants.txt"
     tar czf "$OUT/cubebot_variants.tgz" -C /tmp/logs cubebot -C /tmp $(cd /tmp && ls cubebot_*.log) ;;
   cubebot_all)
-    # The penalty study and the variants side by side: eight CubeBot trainings on one GPU in one call
+    # The penalty study and the variants side by side: nine CubeBot trainings on one GPU in one call
     # (their speeds are then shared; standalone speed comes from the cubebot job). Seven files come back.
     bash "$0" study "" ${2:-450} > /tmp/study_job.log 2>&1 &
     bash "$0" cubebot_variants "" ${2:-450}

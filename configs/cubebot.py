@@ -31,6 +31,10 @@ class CubeBotCfg(LeggedRobotCfg):
         joint_pos_noise = 3.14159  # wheel angles are irrelevant: spread them
         joint_vel_range = [-5.0, 5.0]  # small random wheel speeds (rad/s)
         base_vel_range = [0.0, 0.0]
+        # Share of resets placed on corner 0 instead (tilted by N(0, corner_start_tilt) rad): reference-state
+        # initialization, off in the write-up's task.
+        corner_start_fraction = 0.0
+        corner_start_tilt = 0.1
 
     class control(LeggedRobotCfg.control):
         control_type = "V"

@@ -359,3 +359,22 @@ def test_pd_on_the_wheels_holds_the_cube_on_its_corner():
     env.place_on_corner(tilt)
     fallen = _corner_heights(env, lambda: pd.actions(torch.zeros_like(env.dof_vel)), 300)
     assert float(fallen[-1].max()) < 0.5
+
+
+def test_corner_starts_take_the_configured_share_of_resets():
+    """init_state.corner_start_fraction: that share of the reset worlds starts on the corner pose, resting
+    on the opposite corner; the others keep the uniformly random orientation."""
+    torch.manual_seed(0)
+    cfg = _cubebot_cfg(64)
+    cfg.init_state.corner_start_fraction = 0.5
+    cfg.init_state.corner_start_tilt = 0.0
+    env = CubeBot(cfg, device="cpu")  # built worlds are reset worlds
+    up = env.corner_offsets[0] / env.corner_offsets[0].norm()
+    on_corner = quat_rotate(env.root_quat, up.expand(64, 3))[:, 2] > 0.9999
+    assert 16 < int(on_corner.sum()) < 48
+    rest_height = HALF * 3**0.5 + BUMPER + cfg.init_state.drop_height  # centre above the bottom corner
+    torch.testing.assert_close(env.root_pos[on_corner, 2], torch.full((int(on_corner.sum()),), rest_height))
+    cfg.init_state.corner_start_fraction = 0.0
+    torch.manual_seed(0)
+    plain = CubeBot(cfg, device="cpu")
+    assert not (quat_rotate(plain.root_quat, up.expand(64, 3))[:, 2] > 0.9999).any()

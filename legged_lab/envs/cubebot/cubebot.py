@@ -30,30 +30,40 @@ class CubeBot(LeggedRobot):
 
     def _reset_root_states(self, mask: torch.Tensor) -> None:
         super()._reset_root_states(mask)
-        # Lift each reset cube so that its lowest bumper touches the floor.
+        share = self.cfg.init_state.corner_start_fraction
+        if share > 0.0:  # some resets start on the corner pose instead (reference-state initialization)
+            on_corner = mask & (torch.rand(self.num_envs, device=self.device) < share)
+            tilt = torch.randn(self.num_envs, 3, device=self.device) * self.cfg.init_state.corner_start_tilt
+            tilt[:, 2] = 0.0
+            self.root_quat[:] = torch.where(on_corner.unsqueeze(1), self._corner_quat(tilt), self.root_quat)
+        self._rest_on_floor(mask, self.cfg.init_state.drop_height)
+
+    def _rest_on_floor(self, mask: torch.Tensor, gap: float) -> None:
+        """Lift each cube in ``mask`` so that its lowest bumper is ``gap`` above the floor."""
         quat = self.root_quat
         lowest = quat_rotate(quat.unsqueeze(1).expand(-1, len(self.corner_offsets), 4),
                              self.corner_offsets.unsqueeze(0).expand(self.num_envs, -1, 3))[..., 2].min(dim=1).values
-        z = -lowest + self.bumper_radius + self.cfg.init_state.drop_height
+        z = -lowest + self.bumper_radius + gap
         self.root_pos[:, 2] = torch.where(mask, z, self.root_pos[:, 2])
 
-    def place_on_corner(self, tilt: torch.Tensor) -> None:
-        """Every world at rest with corner 0 straight above the opposite corner, then tilted by the
-        axis-angle vectors ``tilt`` (worlds, 3), the lowest bumper touching the floor: the pose the task
-        rewards, for tests and analyses."""
+    def _corner_quat(self, tilt: torch.Tensor) -> torch.Tensor:
+        """Orientations with corner 0 straight above the opposite corner, then tilted by the axis-angle
+        vectors ``tilt`` (worlds, 3)."""
         up = self.corner_offsets[0] / self.corner_offsets[0].norm()
         z = torch.tensor([0.0, 0.0, 1.0], device=self.device)
         axis = torch.linalg.cross(up, z)
         half = 0.5 * math.atan2(float(axis.norm()), float(up @ z))
         q_up = torch.cat([torch.tensor([math.cos(half)], device=self.device), axis / axis.norm() * math.sin(half)])
         angle = tilt.norm(dim=1, keepdim=True).clamp(min=1e-9)
-        q = quat_mul(torch.cat([torch.cos(angle / 2), tilt / angle * torch.sin(angle / 2)], dim=1),
-                     q_up.expand(len(tilt), 4))
-        corners = quat_rotate(q.unsqueeze(1).expand(-1, len(self.corner_offsets), 4),
-                              self.corner_offsets.expand(len(q), -1, -1))
-        self.root_quat[:] = q
+        return quat_mul(torch.cat([torch.cos(angle / 2), tilt / angle * torch.sin(angle / 2)], dim=1),
+                        q_up.expand(len(tilt), 4))
+
+    def place_on_corner(self, tilt: torch.Tensor) -> None:
+        """Every world at rest on the corner pose tilted by ``tilt`` (see _corner_quat), the lowest bumper
+        touching the floor: the pose the task rewards, for tests and analyses."""
+        self.root_quat[:] = self._corner_quat(tilt)
         self.root_pos[:] = 0.0
-        self.root_pos[:, 2] = -corners[..., 2].min(dim=1).values + self.bumper_radius + 5e-4
+        self._rest_on_floor(torch.ones(self.num_envs, dtype=torch.bool, device=self.device), 5e-4)
         self.sim.qvel.zero_()
         self.sim.forward()
         self._refresh_base_state()
