@@ -26,6 +26,7 @@ class CubeBot(LeggedRobot):
         self.corner_offsets = torch.tensor(self.mj_model.body_pos[self.corner_indices.cpu().numpy()],
                                            dtype=torch.float32, device=self.device)
         self.bumper_radius = float(self.mj_model.geom_size[self.mj_model.body_geomadr[self.first_corner], 0])
+        self.corner_up_quat = self._quat_corner_up()
         self.max_wheel_speed = self.cfg.control.action_scale
 
     def _reset_root_states(self, mask: torch.Tensor) -> None:
@@ -46,17 +47,19 @@ class CubeBot(LeggedRobot):
         z = -lowest + self.bumper_radius + gap
         self.root_pos[:, 2] = torch.where(mask, z, self.root_pos[:, 2])
 
+    def _quat_corner_up(self) -> torch.Tensor:
+        """The orientation with corner 0 straight above the opposite corner (computed once: no host reads
+        in the resets, which may run inside the captured env step)."""
+        up = (self.corner_offsets[0] / self.corner_offsets[0].norm()).cpu()
+        axis = torch.linalg.cross(up, torch.tensor([0.0, 0.0, 1.0]))
+        half = 0.5 * math.atan2(float(axis.norm()), float(up[2]))
+        return torch.cat([torch.tensor([math.cos(half)]), axis / axis.norm() * math.sin(half)]).to(self.device)
+
     def _corner_quat(self, tilt: torch.Tensor) -> torch.Tensor:
-        """Orientations with corner 0 straight above the opposite corner, then tilted by the axis-angle
-        vectors ``tilt`` (worlds, 3)."""
-        up = self.corner_offsets[0] / self.corner_offsets[0].norm()
-        z = torch.tensor([0.0, 0.0, 1.0], device=self.device)
-        axis = torch.linalg.cross(up, z)
-        half = 0.5 * math.atan2(float(axis.norm()), float(up @ z))
-        q_up = torch.cat([torch.tensor([math.cos(half)], device=self.device), axis / axis.norm() * math.sin(half)])
+        """The corner-up orientation tilted by the axis-angle vectors ``tilt`` (worlds, 3)."""
         angle = tilt.norm(dim=1, keepdim=True).clamp(min=1e-9)
         return quat_mul(torch.cat([torch.cos(angle / 2), tilt / angle * torch.sin(angle / 2)], dim=1),
-                        q_up.expand(len(tilt), 4))
+                        self.corner_up_quat.expand(len(tilt), 4))
 
     def place_on_corner(self, tilt: torch.Tensor) -> None:
         """Every world at rest on the corner pose tilted by ``tilt`` (see _corner_quat), the lowest bumper
