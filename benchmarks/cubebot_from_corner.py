@@ -40,7 +40,7 @@ def main() -> None:
         env_cfg, _ = run_or_exit(lambda: registry.get_cfgs(args.task))
         no_noise(env_cfg)
         env, _ = run_or_exit(lambda: registry.make_env(args.task, args, env_cfg=env_cfg))
-        pd, source = None, "CornerBalancePD"
+        source = "CornerBalancePD"
     if not isinstance(env, CubeBot):
         fail(f"task {args.task} is not a CubeBot task")
     if args.controller == "pd":

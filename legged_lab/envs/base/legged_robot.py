@@ -352,10 +352,6 @@ class LeggedRobot(VecEnv):
         self._base_vectors[:] = quat_rotate_inverse(self.base_quat.unsqueeze(1), self._world_vectors)
         self.base_ang_vel[:] = self.root_ang_vel_b
 
-    def post_physics_step(self) -> None:
-        self._post_physics_device_step()
-        self._host_step(replayed=False)
-
     def _post_physics_device_step(self) -> None:
         """Everything after the physics that is tensor work on the device (no host reads, no branches
         on host counters), so that it can be captured in a CUDA graph."""
