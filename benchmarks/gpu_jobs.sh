@@ -131,19 +131,24 @@ case "$1" in
     # Which change lets CubeBot hold its corner? A PD on the wheels holds it (envs/cubebot/corner_balance.py); run 4's
     # policy does not (docs/results.md). Each argument NAME:KEY=VALUE[,KEY=VALUE] is one training, all side
     # by side on the GPU; then each is evaluated over 1000 episodes. Keeps each run's last checkpoint.
-    for spec in ${2:-default: noise0.3:actor.distribution_cfg.init_std=0.3 noise0.15:actor.distribution_cfg.init_std=0.15 gain0.02:control.stiffness.wheel=0.02 corner0.25:init_state.corner_start_fraction=0.25}; do
+    for spec in ${2:-corner0.25:init_state.corner_start_fraction=0.25 corner0.5:init_state.corner_start_fraction=0.5 noise0.3:actor.distribution_cfg.init_std=0.3 corner0.25_noise0.3:init_state.corner_start_fraction=0.25,actor.distribution_cfg.init_std=0.3 its1220:env.num_envs=4096,runner.max_iterations=1220}; do
       name=${spec%%:*}; sets=""
       for kv in $(echo "${spec#*:}" | tr ',' ' '); do sets="$sets --set $kv"; done
       /usr/bin/time -f "$name wall %e s" timeout ${3:-400} python scripts/train.py --task=cubebot --headless --log_root /tmp/logs \
         --run_name "$name" $sets $(extra_set) > "/tmp/cubebot_$name.log" 2>&1 &
     done
     wait
+    for d in /tmp/logs/cubebot/*/; do  # evaluations side by side too
+      run=$(basename "$d"); name=${run#*_*_}
+      timeout 120 python scripts/evaluate.py --task=cubebot --log_root /tmp/logs --load_run "$run" --episodes 1000 \
+        > "/tmp/eval_$name.txt" 2>&1 &
+    done
+    wait
     for d in /tmp/logs/cubebot/*/; do
       run=$(basename "$d"); name=${run#*_*_}
-      timeout 90 python scripts/evaluate.py --task=cubebot --log_root /tmp/logs --load_run "$run" --episodes 1000 2>&1 \
-        | grep -E "second_half_mean|standing_on_corner|wheel_speed_penalty/sum" | sed "s/^/$name  /"
+      grep -E "second_half_mean|standing_on_corner|wheel_speed_penalty/sum|rror" "/tmp/eval_$name.txt" | sed "s/^/$name  /"
       (cd "$d" && ls model_*.pt | sort -V | head -n -1 | xargs -r rm)
-      grep -h "wall" "/tmp/cubebot_$name.log"
+      grep -h "wall" "/tmp/cubebot_$name.log"; grep -E "Learning iteration" "/tmp/cubebot_$name.log" | tail -1
     done | tee "$OUT/cubebot_variants.txt"
     tar czf "$OUT/cubebot_variants.tgz" -C /tmp/logs cubebot -C /tmp $(cd /tmp && ls cubebot_*.log) ;;
   cubebot_all)

@@ -1,7 +1,9 @@
 """CubeBot: a reaction-wheel cube that learns to stand on a corner (the CubeBot_IsaacGym write-up).
 
-Also the presets of the write-up's penalty-multiplier study: tasks ``cubebot_penalty_<m>`` for
-m in 0, 0.1, 0.5, 1.0 (``cubebot`` itself uses 0.5). See README, "CubeBot penalty study".
+``cubebot`` is tuned to hold the corner: penalty multiplier 0.1 and a quarter of the resets on the corner
+pose (docs/results.md, session 5: the write-up's 0.5 and uniform resets alone reach an edge, not the corner).
+Also the presets of the write-up's penalty-multiplier study, the write-up's task exactly (uniform resets):
+tasks ``cubebot_penalty_<m>`` for m in 0, 0.1, 0.5, 1.0. See README, "CubeBot penalty study".
 """
 
 from legged_lab.envs.base.legged_robot_config import LeggedRobotCfg, LeggedRobotCfgPPO
@@ -32,8 +34,9 @@ class CubeBotCfg(LeggedRobotCfg):
         joint_vel_range = [-5.0, 5.0]  # small random wheel speeds (rad/s)
         base_vel_range = [0.0, 0.0]
         # Share of resets placed on corner 0 instead (tilted by N(0, corner_start_tilt) rad): reference-state
-        # initialization, off in the write-up's task.
-        corner_start_fraction = 0.0
+        # initialization, a training aid (off in the write-up's task; play and evaluation turn it off). Without
+        # it the policy reaches the corner but never learns to hold it.
+        corner_start_fraction = 0.25
         corner_start_tilt = 0.1
 
     class control(LeggedRobotCfg.control):
@@ -59,7 +62,7 @@ class CubeBotCfg(LeggedRobotCfg):
 
         class scales:
             corner_height = 1.0
-            wheel_speed = -0.5  # the write-up's penalty multiplier
+            wheel_speed = -0.1  # the write-up's penalty multiplier; at 0.5 (its choice) the cube stays on an edge
 
     class normalization(LeggedRobotCfg.normalization):
         clip_actions = 1.0  # actions are wheel speeds in [-1, 1] x 200 rad/s, as in the write-up
@@ -110,6 +113,7 @@ register("cubebot", CubeBot, CubeBotCfg, CubeBotCfgPPO)
 def _penalty_preset(multiplier: float):
     cfg, train = CubeBotCfg(), CubeBotCfgPPO()
     cfg.rewards.scales.wheel_speed = -multiplier
+    cfg.init_state.corner_start_fraction = 0.0  # the write-up's resets: uniformly random orientations
     train.runner.experiment_name = f"cubebot_penalty_{multiplier:g}"
     return cfg, train
 

@@ -13,15 +13,9 @@ from legged_lab.tasks.inference import load_trained
 from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
 
 
-def prepare_eval_cfg(env_cfg, num_envs: int) -> None:
-    env_cfg.env.num_envs = num_envs
-    env_cfg.noise.add_noise = False
-    env_cfg.domain_rand.push_robots = False
-
-
 def evaluate(args) -> list[dict]:
     num_envs = args.num_envs or min(args.episodes, 1000)
-    trained = load_trained(args, prepare_env_cfg=lambda cfg: prepare_eval_cfg(cfg, num_envs))
+    trained = load_trained(args, prepare_env_cfg=lambda cfg: setattr(cfg.env, "num_envs", num_envs))
     per_episode = evaluate_policy(trained.env, trained.policy, args.episodes)
     rows = summarize(per_episode)
     it = trained.checkpoint.stem.split("_")[1]

@@ -21,10 +21,9 @@ from legged_lab.utils.plots import plot_traces  # noqa: E402
 
 
 def prepare_play_cfg(env_cfg, num_envs: int | None = None) -> None:
-    """legged_gym's play settings: few envs (16 unless asked), no noise, pushes or randomization."""
+    """legged_gym's play settings: few envs (16 unless asked), no randomization (load_trained has already
+    removed the training aids: noise, pushes)."""
     env_cfg.env.num_envs = num_envs or min(env_cfg.env.num_envs, 16)
-    env_cfg.noise.add_noise = False
-    env_cfg.domain_rand.push_robots = False
     env_cfg.domain_rand.randomize_friction = False
     env_cfg.domain_rand.randomize_base_mass = False
 

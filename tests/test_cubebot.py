@@ -274,8 +274,8 @@ def evaluated(cube_env):
     return table, hand
 
 
-def _close(a, b, rtol=1e-4):
-    torch.testing.assert_close(a.double(), b.double(), rtol=rtol, atol=1e-6)
+def _close(a, b, rtol=1e-4, atol=1e-6):
+    torch.testing.assert_close(a.double(), b.double(), rtol=rtol, atol=atol)
 
 
 def test_evaluation_reward_sums_match_hand_run(cube_env, evaluated):
@@ -292,10 +292,11 @@ def test_evaluation_reward_sums_match_hand_run(cube_env, evaluated):
     _close(table["wheel_speed_penalty/sum"], hand["ws_sum"])
     # The policy moves the wheels: the penalty is not negligible.
     assert float(table["reward/wheel_speed"].abs().min()) > 0.1
-    # Total = sum of the terms; the scales are 1.0 and -0.5 times dt = 1/60.
-    _close(table["reward/total"], table["reward/corner_height"] + table["reward/wheel_speed"], rtol=1e-5)
+    # Total = sum of the terms; the scales are 1.0 and -0.1 times dt = 1/60.
+    # (float32 sums of 500 steps each: a few 1e-6 apart)
+    _close(table["reward/total"], table["reward/corner_height"] + table["reward/wheel_speed"], rtol=1e-5, atol=2e-5)
     assert env.dt == pytest.approx(1.0 / 60.0)
-    assert env.reward_scales == pytest.approx({"corner_height": env.dt, "wheel_speed": -0.5 * env.dt})
+    assert env.reward_scales == pytest.approx({"corner_height": env.dt, "wheel_speed": -0.1 * env.dt})
     assert torch.equal(table["standing_on_corner"],
                        (table["corner_height/second_half_mean"] >= 0.5).float())
 
@@ -303,7 +304,7 @@ def test_evaluation_reward_sums_match_hand_run(cube_env, evaluated):
 def test_evaluation_metric_sums_are_consistent_with_reward_terms(cube_env, evaluated):
     env = cube_env
     table, hand = evaluated
-    scale = -0.5 * env.dt
+    scale = -0.1 * env.dt
     # The hand-run pre-reset penalty (reward term / scale) is the episode's own; it matches the reward.
     _close(hand["ws_pre_reset"] * scale, table["reward/wheel_speed"])
     _close(table["wheel_speed_penalty/sum"] * scale, table["reward/wheel_speed"])

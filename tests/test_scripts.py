@@ -168,3 +168,36 @@ def test_resume_continues_from_a_named_checkpoint_into_a_new_run(trained_run):
     assert sorted(p.name for p in resumed[0].glob("model_*.pt")) == ["model_1.pt"]
     assert torch.load(resumed[0] / "model_1.pt", weights_only=False)["iter"] == 1
     assert sorted(p.name for p in trained_run.iterdir()) == before  # the loaded run is untouched
+
+
+def test_evaluate_writes_its_table_and_judges_cubebot_without_corner_starts(tmp_path):
+    """evaluate.py on a (1-iteration) cubebot run writes CSV and JSON; corner starts, a training aid of the
+    task's config, are off in the env it evaluates (and plays) in."""
+    import json
+    from types import SimpleNamespace
+
+    from legged_lab.tasks import registry
+    from legged_lab.tasks.inference import load_trained
+    from legged_lab.utils.math import quat_rotate
+
+    assert registry.get_cfgs("cubebot")[0].init_state.corner_start_fraction == 0.25  # what training uses
+    run_script("train.py", "--task=cubebot", "--num_envs=8", "--max_iterations=1", "--device=cpu",
+               f"--log_root={tmp_path}", "--headless")
+    out = run_script("evaluate.py", "--task=cubebot", "--episodes=8", "--num_envs=8", "--device=cpu",
+                     f"--log_root={tmp_path}")
+    run = next((tmp_path / "cubebot").iterdir())
+    saved = json.loads((run / "evaluation_0.json").read_text())
+    assert saved["episodes"] == 8 and "corner_height/second_half_mean" in out.stdout
+    assert {row["quantity"] for row in saved["results"]} >= {"corner_height/second_half_mean", "standing_on_corner"}
+    assert (run / "evaluation_0.csv").read_text().startswith("quantity,mean,std,episodes")
+
+    args = SimpleNamespace(task="cubebot", log_root=str(tmp_path), device="cpu", num_envs=64, seed=0,
+                           headless=True, load_run=None, checkpoint=None, set=[], resume=False,
+                           max_iterations=None, experiment_name=None, run_name=None)
+    env = load_trained(args).env
+    assert env.cfg.init_state.corner_start_fraction == 0.0
+    up = env.corner_offsets[0] / env.corner_offsets[0].norm()
+    # Corner 0 within 0.3 rad of straight up: ~16 of 64 worlds with corner starts (tilt N(0, 0.1) rad), ~1.4
+    # with uniformly random orientations (probability 0.022 each).
+    near_up = int((quat_rotate(env.root_quat, up.expand(64, 3))[:, 2] > 0.955).sum())
+    assert near_up < 6, near_up

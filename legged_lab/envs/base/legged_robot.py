@@ -557,6 +557,13 @@ class LeggedRobot(VecEnv):
 
     # ---------------------------------------------------------------------------------------------
     # evaluation and plots
+    @classmethod
+    def without_training_aids(cls, cfg: LeggedRobotCfg) -> None:
+        """Turn ``cfg`` into the task as it is judged: play and evaluation build their env after this.
+        Observation noise and pushes only help training; subclasses with more such aids extend this."""
+        cfg.noise.add_noise = False
+        cfg.domain_rand.push_robots = False
+
     def task_metrics(self) -> dict[str, torch.Tensor]:
         """Per-step, per-env quantities that evaluate.py averages over episodes."""
         return {

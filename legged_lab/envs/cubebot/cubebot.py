@@ -106,6 +106,11 @@ class CubeBot(LeggedRobot):
         return torch.mean(torch.square(self.wheel_speed_normalized), dim=1)
 
     # evaluation and plots
+    @classmethod
+    def without_training_aids(cls, cfg) -> None:
+        super().without_training_aids(cfg)
+        cfg.init_state.corner_start_fraction = 0.0  # judged from the task's uniformly random resets
+
     def task_metrics(self) -> dict[str, torch.Tensor]:
         """Per-step, per-env quantities that evaluate.py aggregates."""
         return {"corner_height": self.corner_height, "wheel_speed_penalty": self._reward_wheel_speed()}
