@@ -126,12 +126,16 @@ case "$1" in
     runs=""; for m in 0 0.1 0.5 1; do runs="$runs m$m=$(newest cubebot_penalty_$m)"; done
     python scripts/plot_training.py $runs -o "$OUT/cubebot_study_training.png" \
       --tags Episode_Reward/corner_height Episode_Reward/wheel_speed 2>&1 | tail -1
-    tar czf "$OUT/study_runs.tgz" -C /tmp/logs $(cd /tmp/logs && ls -d cubebot_penalty_*) -C /tmp study_play ;;
+    # Under the 16 MiB a returned file may have: last checkpoints only, the videos as study_play.tgz.
+    for d in /tmp/logs/cubebot_penalty_*/*/; do (cd "$d" && ls model_*.pt | sort -V | head -n -1 | xargs -r rm); done
+    tar czf "$OUT/study_runs.tgz" --exclude='*.mp4' -C /tmp/logs $(cd /tmp/logs && ls -d cubebot_penalty_*)
+    tar czf "$OUT/study_play.tgz" -C /tmp study_play ;;
   cubebot_variants)
-    # Which change lets CubeBot hold its corner? A PD on the wheels holds it (envs/cubebot/corner_balance.py); run 4's
-    # policy does not (docs/results.md). Each argument NAME:KEY=VALUE[,KEY=VALUE] is one training, all side
-    # by side on the GPU; then each is evaluated over 1000 episodes. Keeps each run's last checkpoint.
-    for spec in ${2:-corner0.25:init_state.corner_start_fraction=0.25 corner0.5:init_state.corner_start_fraction=0.5 noise0.3:actor.distribution_cfg.init_std=0.3 corner0.25_noise0.3:init_state.corner_start_fraction=0.25,actor.distribution_cfg.init_std=0.3 its1220:env.num_envs=4096,runner.max_iterations=1220}; do
+    # Which change lets CubeBot hold its corner? Each argument NAME:KEY=VALUE[,KEY=VALUE] is one training, all side
+    # by side on the GPU; then each is evaluated over 1000 episodes. Keeps each run's last checkpoint. The
+    # default is session 5's second round, spelled out against today's config (the first, at multiplier 0.5: corner0.25, corner0.5, noise0.3,
+    # corner0.25_noise0.3, its1220); it found cubebot's config (docs/results.md).
+    for spec in ${2:-m0.1_seed2:rewards.scales.wheel_speed=-0.1,train.seed=2,init_state.corner_start_fraction=0 m0.05:rewards.scales.wheel_speed=-0.05,init_state.corner_start_fraction=0 m0.2:rewards.scales.wheel_speed=-0.2,init_state.corner_start_fraction=0 m0.1_corner0.25:rewards.scales.wheel_speed=-0.1,init_state.corner_start_fraction=0.25}; do
       name=${spec%%:*}; sets=""
       for kv in $(echo "${spec#*:}" | tr ',' ' '); do sets="$sets --set $kv"; done
       /usr/bin/time -f "$name wall %e s" timeout ${3:-400} python scripts/train.py --task=cubebot --headless --log_root /tmp/logs \
