@@ -201,3 +201,5 @@ def test_evaluate_writes_its_table_and_judges_cubebot_without_corner_starts(tmp_
     # with uniformly random orientations (probability 0.022 each).
     near_up = int((quat_rotate(env.root_quat, up.expand(64, 3))[:, 2] > 0.955).sum())
     assert near_up < 6, near_up
+    args.set, args.num_envs = ["init_state.corner_start_fraction=1.0"], 4  # asked for on the command line: kept
+    assert load_trained(args).env.cfg.init_state.corner_start_fraction == 1.0

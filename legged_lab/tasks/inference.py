@@ -24,8 +24,9 @@ class TrainedPolicy:
 
 def load_trained(args, prepare_env_cfg: Callable | None = None) -> TrainedPolicy:
     """Build the task's env (without its training aids, then ``prepare_env_cfg(env_cfg)``) and load the run's
-    checkpoint into a runner."""
+    checkpoint into a runner. The command line's ``--set`` still wins over the removed aids."""
     env_cfg, train_cfg = registry.get_cfgs(args.task)
+    registry.get_task(args.task).env_class.without_training_aids(env_cfg)
     registry.update_cfgs_from_args(env_cfg, train_cfg, args)
     train_cfg.runner.resume = False
     root = registry.experiment_dir(train_cfg, getattr(args, "log_root", None))
@@ -37,7 +38,6 @@ def load_trained(args, prepare_env_cfg: Callable | None = None) -> TrainedPolicy
         if trained_for and trained_for != task:
             raise registry.TaskError(f"run {path.parent} was trained for task '{trained_for}', not '{task}'; "
                                      f"pass --task={trained_for}")
-    registry.get_task(task).env_class.without_training_aids(env_cfg)
     if prepare_env_cfg is not None:
         prepare_env_cfg(env_cfg)
     env, _ = registry.make_env(args.task, args, env_cfg=env_cfg)
