@@ -12,13 +12,40 @@ from __future__ import annotations
 
 import argparse
 import csv
+import re
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 from configs.cubebot import PENALTY_MULTIPLIERS
 
 SCRIPTS = Path(__file__).resolve().parent
+
+
+def _train_side_by_side(commands: list[list[str]], log_dir: Path, every_s: float = 20.0) -> None:
+    """Run the trainings at once, each logging to log_dir/penalty_<m>.log; print their iterations as they go."""
+    log_dir.mkdir(parents=True, exist_ok=True)
+    logs = [log_dir / f"penalty_{m:g}.log" for m in PENALTY_MULTIPLIERS]
+    procs = [subprocess.Popen(c, stdout=log.open("w"), stderr=subprocess.STDOUT) for c, log in zip(commands, logs)]
+    start = time.monotonic()
+    while any(p.poll() is None for p in procs):
+        time.sleep(0.5)
+        if time.monotonic() - start >= every_s or all(p.poll() is not None for p in procs):
+            start = time.monotonic()
+            print("training: " + ", ".join(f"m={m:g} {_last_iteration(log)}" for m, log in
+                                            zip(PENALTY_MULTIPLIERS, logs)), flush=True)
+    failed = [str(log) for p, log in zip(procs, logs) if p.returncode != 0]
+    if failed:
+        raise SystemExit(f"error: a training run failed; see {', '.join(failed)}")
+
+
+def _last_iteration(log: Path) -> str:
+    """'<it>/<total>' from rsl-rl's last 'Learning iteration' line in a training log, '-' before the first."""
+    with log.open("rb") as f:
+        f.seek(max(0, log.stat().st_size - 8192))
+        found = re.findall(rb"Learning iteration (\d+/\d+)", f.read())
+    return found[-1].decode() if found else "-"
 
 
 def main() -> None:
@@ -44,9 +71,7 @@ def main() -> None:
             train += [f"--num_envs={args.num_envs}"] if args.num_envs else []
             commands.append(train)
         if args.parallel:  # one GPU has room for all four: run them side by side
-            procs = [subprocess.Popen(c, stdout=subprocess.DEVNULL) for c in commands]
-            if any(p.wait() != 0 for p in procs):
-                raise SystemExit("error: a training run failed")
+            _train_side_by_side(commands, Path(f"{args.output}_logs"))
         else:
             for c in commands:
                 subprocess.run(c, check=True)

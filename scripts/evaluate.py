@@ -16,7 +16,8 @@ from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
 def evaluate(args) -> list[dict]:
     num_envs = args.num_envs or min(args.episodes, 1000)
     trained = load_trained(args, prepare_env_cfg=lambda cfg: setattr(cfg.env, "num_envs", num_envs))
-    per_episode = evaluate_policy(trained.env, trained.policy, args.episodes)
+    per_episode = evaluate_policy(trained.env, trained.policy, args.episodes,
+                                  progress=lambda line: print(line, flush=True))
     rows = summarize(per_episode)
     it = trained.checkpoint.stem.split("_")[1]
     meta = {"task": args.task, "checkpoint": str(trained.checkpoint), "episodes": args.episodes,

@@ -188,6 +188,7 @@ def test_evaluate_writes_its_table_and_judges_cubebot_without_corner_starts(tmp_
     run = next((tmp_path / "cubebot").iterdir())
     saved = json.loads((run / "evaluation_0.json").read_text())
     assert saved["episodes"] == 8 and "corner_height/second_half_mean" in out.stdout
+    assert "evaluating: 500/500 steps (1 x 8 episodes)" in out.stdout  # progress, every tenth of the steps
     assert {row["quantity"] for row in saved["results"]} >= {"corner_height/second_half_mean", "standing_on_corner"}
     assert (run / "evaluation_0.csv").read_text().startswith("quantity,mean,std,episodes")
 
@@ -203,3 +204,22 @@ def test_evaluate_writes_its_table_and_judges_cubebot_without_corner_starts(tmp_
     assert near_up < 6, near_up
     args.set, args.num_envs = ["init_state.corner_start_fraction=1.0"], 4  # asked for on the command line: kept
     assert load_trained(args).env.cfg.init_state.corner_start_fraction == 1.0
+
+
+def test_cubebot_study_trains_the_four_presets_and_writes_one_table(tmp_path):
+    """The README's study command, shrunk: four 1-iteration trainings side by side, four evaluations, one
+    table (multiplier, accumulated penalty, corner height) as Markdown and CSV, progress while training."""
+    import csv
+
+    out = run_script("cubebot_study.py", "--parallel", "--max_iterations=1", "--num_envs=4", "--episodes=4",
+                     "--device=cpu", f"--log_root={tmp_path / 'logs'}", f"--output={tmp_path / 'study'}")
+    assert re.search(r"training: m=0 \S+, m=0.1 \S+, m=0.5 \S+, m=1 0/1", out.stdout), out.stdout
+    rows = list(csv.DictReader((tmp_path / "study.csv").open()))
+    assert [float(r["multiplier"]) for r in rows] == [0.0, 0.1, 0.5, 1.0]
+    for r in rows:  # untrained policies spin their wheels and lie on a face or an edge
+        assert float(r["average_accumulated_penalty"]) > 0.0
+        assert 0.0 < float(r["corner_height_second_half"]) < 0.6
+    table = (tmp_path / "study.md").read_text().splitlines()
+    assert table[0].startswith("| penalty multiplier | average accumulated penalty") and len(table) == 6
+    assert all((tmp_path / "study_logs" / f"penalty_{m}.log").is_file() for m in ("0", "0.1", "0.5", "1"))
+    assert all(len(list((tmp_path / "logs" / f"cubebot_penalty_{m}").iterdir())) == 1 for m in ("0", "0.1", "0.5", "1"))

@@ -5,25 +5,30 @@ from __future__ import annotations
 import csv
 import json
 import math
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 import torch
 
 
-def evaluate_policy(env, policy, episodes: int) -> dict[str, torch.Tensor]:
+def evaluate_policy(env, policy, episodes: int, progress: Callable[[str], None] | None = None
+                    ) -> dict[str, torch.Tensor]:
     """Run ``policy`` for ``episodes`` episodes spread over the env's worlds.
 
     Every round resets all worlds and runs one full episode length; a world's first episode of the
     round is counted (a world that terminates early contributes its shorter episode). Returns, per
     episode: ``reward/<term>`` (sum of the scaled term), ``reward/total``, ``<metric>/sum`` and
     ``<metric>/second_half_mean`` for each of the env's task metrics, and the env's summary.
+    ``progress`` (e.g. print) gets a line at every tenth of the steps.
     """
     rounds = math.ceil(episodes / env.num_envs)
     per_episode: dict[str, list[torch.Tensor]] = {}
     steps = env.max_episode_length
     env.collect_task_metrics = True
+    start, report_every = time.perf_counter(), max(1, rounds * steps // 10)
     with torch.inference_mode():
-        for _ in range(rounds):
+        for r in range(rounds):
             obs, _ = env.reset()
             env.episode_length_buf.zero_()
             active = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
@@ -41,6 +46,10 @@ def evaluate_policy(env, policy, episodes: int) -> dict[str, torch.Tensor]:
                     _add(sums, f"{name}/sum", value * w)
                     _add(sums, f"{name}/second_half_mean", value * second_half)
                 active &= ~dones.bool()
+                done_steps = r * steps + t + 1
+                if progress is not None and done_steps % report_every == 0:
+                    progress(f"evaluating: {done_steps}/{rounds * steps} steps ({rounds} x {env.num_envs} episodes), "
+                             f"{time.perf_counter() - start:.0f} s")
             for key, value in sums.items():
                 if key.endswith("/second_half_mean"):
                     value = value / half_counts.clamp(min=1.0)
