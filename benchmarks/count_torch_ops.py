@@ -1,9 +1,11 @@
-"""Count the torch operations one env.step issues besides the physics graph (CPU, no GPU needed).
+"""Count the torch operations one env.step, and one PPO mini-batch step, issue besides the physics
+graph (CPU, no GPU needed).
 
     python benchmarks/count_torch_ops.py anymal_flat cubebot
 
 Each top-level aten op is roughly one kernel launch on a GPU; their number bounds how close the env
-step can get to the physics ceiling while they are launched one by one from Python.
+step can get to the physics ceiling, and how fast an eager (uncaptured) PPO update can be, while they
+are launched one by one from Python.
 """
 
 from __future__ import annotations
@@ -35,6 +37,30 @@ def count(task: str, steps: int = 10) -> collections.Counter:
     return collections.Counter({k: v / steps for k, v in ops.items()})
 
 
+def count_update(task: str) -> tuple[collections.Counter, int]:
+    """Top-level aten ops of one PPO update (eager), per mini-batch step; and the number of those steps."""
+    env_cfg, train_cfg = registry.get_cfgs(task)
+    env_cfg.env.num_envs = 64
+    train_cfg.algorithm.capture_update = False  # CUDA only; the eager update is what launches one by one
+    env, _ = registry.make_env(task, None, env_cfg=env_cfg)
+    runner, _, _ = registry.make_alg_runner(env, task, train_cfg=train_cfg, write_logs=False)
+    update, profiles = runner.alg.update, []
+
+    def profiled_update(*args, **kwargs):
+        with profile(activities=[ProfilerActivity.CPU]) as prof:
+            result = update(*args, **kwargs)
+        profiles.append(prof)
+        return result
+
+    runner.alg.update = profiled_update
+    runner.learn(num_learning_iterations=1)
+    steps = train_cfg.algorithm.num_learning_epochs * train_cfg.algorithm.num_mini_batches
+    # Outermost aten ops, also those under autograd's backward functions and the optimizer's step.
+    ops = collections.Counter(event.name for event in profiles[0].events() if event.name.startswith("aten::")
+                              and not (event.cpu_parent and event.cpu_parent.name.startswith("aten::")))
+    return collections.Counter({k: v / steps for k, v in ops.items()}), steps
+
+
 if __name__ == "__main__":
     for task in sys.argv[1:] or ["anymal_flat"]:
         ops = count(task)
@@ -42,4 +68,9 @@ if __name__ == "__main__":
                                                           "aten::unsqueeze", "aten::alias", "aten::as_strided"))
         print(f"{task}: {sum(ops.values()):.0f} top-level aten ops per env.step, {views:.0f} of them views")
         for name, n in ops.most_common(10):
+            print(f"  {name:32s} {n:.0f}")
+        ops, steps = count_update(task)
+        print(f"{task}: {sum(ops.values()):.0f} top-level aten ops per PPO mini-batch step (eager), "
+              f"{steps} such steps per update")
+        for name, n in ops.most_common(6):
             print(f"  {name:32s} {n:.0f}")
