@@ -379,3 +379,12 @@ def test_corner_starts_take_the_configured_share_of_resets():
     torch.manual_seed(0)
     plain = CubeBot(cfg, device="cpu")
     assert not (quat_rotate(plain.root_quat, up.expand(64, 3))[:, 2] > 0.9999).any()
+
+
+def test_corner_start_share_outside_0_1_is_a_config_error():
+    from legged_lab.utils.config import ConfigError
+
+    cfg = _cubebot_cfg(2)
+    cfg.init_state.corner_start_fraction = 1.5
+    with pytest.raises(ConfigError, match=r"corner_start_fraction=1.5 .* in \[0, 1\]"):
+        CubeBot(cfg, device="cpu")
