@@ -18,6 +18,7 @@ import torch  # noqa: E402
 from legged_lab.tasks.inference import load_trained  # noqa: E402
 from legged_lab.utils.cli import build_parser, parse_args, run_or_exit  # noqa: E402
 from legged_lab.utils.plots import plot_traces  # noqa: E402
+from legged_lab.utils.progress import Progress  # noqa: E402
 
 
 def prepare_play_cfg(env_cfg, num_envs: int | None = None) -> None:
@@ -54,6 +55,7 @@ def play(args) -> None:
     steps = args.steps or env.max_episode_length
     traces: dict[str, dict[str, list]] = {}
     obs = env.get_observations()
+    shown = Progress(steps, f"playing {env.num_envs} worlds" + (" and recording" if recorder is not None else ""))
     with torch.inference_mode():
         for _ in range(steps):
             obs, _, _, _ = env.step(policy(obs))
@@ -62,6 +64,7 @@ def play(args) -> None:
                     traces.setdefault(panel, {}).setdefault(label, []).append(value.detach().clone())
             if recorder is not None:
                 recorder.capture()
+            shown.advance()
     series = {p: {k: torch.stack(v).float().cpu().numpy() for k, v in lines.items()} for p, lines in traces.items()}
     plot = plot_traces(series, env.dt, out / "plots" / f"play_{it}.png", title=f"{args.task}, checkpoint {it}")
     print(f"plot: {plot}")

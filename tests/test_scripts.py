@@ -44,8 +44,9 @@ def test_training_writes_checkpoints_and_configs(trained_run):
 
 def test_play_loads_exports_records_and_torchscript_matches_actor(trained_run):
     log_root = trained_run.parents[1]
-    run_script("play.py", "--task=anymal_flat", f"--log_root={log_root}", "--device=cpu", "--steps=15",
-               "--num_envs=2")
+    out = run_script("play.py", "--task=anymal_flat", f"--log_root={log_root}", "--device=cpu", "--steps=15",
+                     "--num_envs=2")
+    assert "playing 2 worlds and recording: 15/15 steps" in out.stdout
     jit_path = trained_run / "exported" / "policy.pt"
     assert jit_path.is_file() and (trained_run / "exported" / "policy.onnx").is_file()
     assert (trained_run / "plots" / "play_1.png").stat().st_size > 10_000
@@ -188,7 +189,8 @@ def test_evaluate_writes_its_table_and_judges_cubebot_without_corner_starts(tmp_
     run = next((tmp_path / "cubebot").iterdir())
     saved = json.loads((run / "evaluation_0.json").read_text())
     assert saved["episodes"] == 8 and "corner_height/second_half_mean" in out.stdout
-    assert "evaluating: 500/500 steps (1 x 8 episodes)" in out.stdout  # progress, every tenth of the steps
+    assert "evaluating (1 x 8 episodes): 50/500 steps" in out.stdout  # progress, every tenth of the steps
+    assert "evaluating (1 x 8 episodes): 500/500 steps" in out.stdout
     assert {row["quantity"] for row in saved["results"]} >= {"corner_height/second_half_mean", "standing_on_corner"}
     assert (run / "evaluation_0.csv").read_text().startswith("quantity,mean,std,episodes")
 

@@ -5,11 +5,12 @@ from __future__ import annotations
 import csv
 import json
 import math
-import time
 from collections.abc import Callable
 from pathlib import Path
 
 import torch
+
+from legged_lab.utils.progress import Progress
 
 
 def evaluate_policy(env, policy, episodes: int, progress: Callable[[str], None] | None = None
@@ -26,9 +27,10 @@ def evaluate_policy(env, policy, episodes: int, progress: Callable[[str], None] 
     per_episode: dict[str, list[torch.Tensor]] = {}
     steps = env.max_episode_length
     env.collect_task_metrics = True
-    start, report_every = time.perf_counter(), max(1, rounds * steps // 10)
+    shown = Progress(rounds * steps, f"evaluating ({rounds} x {env.num_envs} episodes)", emit=progress) \
+        if progress is not None else None
     with torch.inference_mode():
-        for r in range(rounds):
+        for _ in range(rounds):
             obs, _ = env.reset()
             env.episode_length_buf.zero_()
             active = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
@@ -46,10 +48,8 @@ def evaluate_policy(env, policy, episodes: int, progress: Callable[[str], None] 
                     _add(sums, f"{name}/sum", value * w)
                     _add(sums, f"{name}/second_half_mean", value * second_half)
                 active &= ~dones.bool()
-                done_steps = r * steps + t + 1
-                if progress is not None and done_steps % report_every == 0:
-                    progress(f"evaluating: {done_steps}/{rounds * steps} steps ({rounds} x {env.num_envs} episodes), "
-                             f"{time.perf_counter() - start:.0f} s")
+                if shown is not None:
+                    shown.advance()
             for key, value in sums.items():
                 if key.endswith("/second_half_mean"):
                     value = value / half_counts.clamp(min=1.0)

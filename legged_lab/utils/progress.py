@@ -1,0 +1,23 @@
+"""A progress line at every tenth of a long loop (play, evaluation), for runs that take minutes on a CPU."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+
+class Progress:
+    """``advance()`` once per iteration; prints '<label>: <done>/<total> <unit>, <elapsed> s' every tenth."""
+
+    def __init__(self, total: int, label: str, unit: str = "steps", emit: Callable[[str], None] | None = None,
+                 parts: int = 10) -> None:
+        self.total, self.label, self.unit = total, label, unit
+        self.emit = emit or (lambda line: print(line, flush=True))
+        self.every = max(1, total // parts)
+        self.done = 0
+        self.start = time.perf_counter()
+
+    def advance(self, n: int = 1) -> None:
+        before, self.done = self.done, self.done + n
+        if self.done // self.every > before // self.every or self.done == self.total:
+            self.emit(f"{self.label}: {self.done}/{self.total} {self.unit}, {time.perf_counter() - self.start:.0f} s")
