@@ -225,3 +225,27 @@ def test_cubebot_study_trains_the_four_presets_and_writes_one_table(tmp_path):
     assert table[0].startswith("| penalty multiplier | average accumulated penalty") and len(table) == 6
     assert all((tmp_path / "study_logs" / f"penalty_{m}.log").is_file() for m in ("0", "0.1", "0.5", "1"))
     assert all(len(list((tmp_path / "logs" / f"cubebot_penalty_{m}").iterdir())) == 1 for m in ("0", "0.1", "0.5", "1"))
+
+
+def test_benchmark_prints_one_table_and_writes_json_and_plot(tmp_path):
+    """scripts/benchmark.py on the CPU, tiny: every stage for two world counts, one table, a JSON record
+    (card, versions, date, command) and the steps/s-vs-worlds plot; --set is recorded with the results."""
+    import json
+
+    out = run_script("benchmark.py", "--task", "cubebot", "--num_envs", "4", "8", "--steps", "5", "--iterations",
+                     "1", "--device", "cpu", "--set", "sim.iterations=4", "--out", str(tmp_path))
+    table = [line for line in out.stdout.splitlines() if line.startswith(("task ", "cubebot "))]
+    assert len(table) == 3 and table[0].split()[:4] == ["task", "envs", "physics/s", "ceiling/s"], out.stdout
+    (record,) = tmp_path.glob("*.json")
+    assert list(tmp_path.glob("*.png"))
+    saved = json.loads(record.read_text())
+    assert saved["card"] == "cpu" and set(saved["versions"]) >= {"mujoco", "mujoco_warp", "warp", "torch"}
+    assert saved["date"] and "benchmark.py" in saved["command"]
+    assert [r["num_envs"] for r in saved["results"]] == [4, 8]
+    for r in saved["results"]:
+        assert r["overrides"] == ["sim.iterations=4"]
+        for key in ("physics_steps_per_s", "env_steps_per_s", "rollout_steps_per_s", "train_steps_per_s"):
+            assert r[key] > 0.0, key
+        assert r["ceiling_env_steps_per_s"] == pytest.approx(r["physics_steps_per_s"] / r["decimation"])
+        assert r["env_to_ceiling"] == pytest.approx(r["env_steps_per_s"] / r["ceiling_env_steps_per_s"])
+        assert r["diverged_world_steps"] == 0 and r["overflowed_worlds"] == 0
