@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import argparse
+import difflib
 from pathlib import Path
 
 import numpy as np
@@ -47,6 +48,13 @@ def main() -> None:
         if not folder.is_dir():
             raise SystemExit(f"error: run folder not found: {folder}")
         runs[label or folder.name] = folder
+    known = set().union(*(read_scalars(folder) for folder in runs.values()))
+    for tag in args.tags:
+        if tag not in known:
+            near = difflib.get_close_matches(tag, sorted(known), n=1, cutoff=0.85)
+            if near:  # a typo, not a tag that a short run has not logged yet (Train/* needs finished episodes)
+                raise SystemExit(f"error: no run logs the tag '{tag}'; did you mean {near[0]}?")
+            print(f"note: no run logs '{tag}' (yet): its panel stays empty")
     output = Path(args.output) if args.output else next(iter(runs.values())) / "plots" / "training.png"
     plot_training(runs, args.tags, output)
     for label, folder in runs.items():

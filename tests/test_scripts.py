@@ -249,3 +249,17 @@ def test_benchmark_prints_one_table_and_writes_json_and_plot(tmp_path):
         assert r["ceiling_env_steps_per_s"] == pytest.approx(r["physics_steps_per_s"] / r["decimation"])
         assert r["env_to_ceiling"] == pytest.approx(r["env_steps_per_s"] / r["ceiling_env_steps_per_s"])
         assert r["diverged_world_steps"] == 0 and r["overflowed_worlds"] == 0
+
+
+def test_plot_training_plots_and_summarizes_a_run_and_names_a_mistyped_tag(trained_run, tmp_path):
+    png = tmp_path / "curves.png"
+    out = run_script("plot_training.py", f"run={trained_run}", "-o", str(png), "--tags", "Train/mean_reward",
+                     "Episode_Reward/tracking_lin_vel")
+    assert png.stat().st_size > 10_000 and "[run]" in out.stdout and "iterations: 2" in out.stdout
+    assert "note: no run logs 'Train/mean_reward' (yet)" in out.stdout  # no episode has ended in 2 iterations
+    assert "Episode_Reward/tracking_lin_vel (last)" in out.stdout
+    result = run_script("plot_training.py", str(trained_run), "-o", str(tmp_path / "x.png"), "--tags",
+                        "Episode_Reward/tracking_lin_vell", check=False)
+    assert result.returncode == 1 and not (tmp_path / "x.png").exists()
+    assert result.stderr.strip() == ("error: no run logs the tag 'Episode_Reward/tracking_lin_vell'; "
+                                     "did you mean Episode_Reward/tracking_lin_vel?")
