@@ -27,7 +27,8 @@ def _train_side_by_side(commands: list[list[str]], log_dir: Path, every_s: float
     """Run the trainings at once, each logging to log_dir/penalty_<m>.log; print their iterations as they go."""
     log_dir.mkdir(parents=True, exist_ok=True)
     logs = [log_dir / f"penalty_{m:g}.log" for m in PENALTY_MULTIPLIERS]
-    procs = [subprocess.Popen(c, stdout=log.open("w"), stderr=subprocess.STDOUT) for c, log in zip(commands, logs)]
+    files = [log.open("w") for log in logs]
+    procs = [subprocess.Popen(c, stdout=f, stderr=subprocess.STDOUT) for c, f in zip(commands, files)]
     start = time.monotonic()
     while any(p.poll() is None for p in procs):
         time.sleep(0.5)
@@ -35,6 +36,8 @@ def _train_side_by_side(commands: list[list[str]], log_dir: Path, every_s: float
             start = time.monotonic()
             print("training: " + ", ".join(f"m={m:g} {_last_iteration(log)}" for m, log in
                                             zip(PENALTY_MULTIPLIERS, logs)), flush=True)
+    for f in files:
+        f.close()
     failed = [str(log) for p, log in zip(procs, logs) if p.returncode != 0]
     if failed:
         raise SystemExit(f"error: a training run failed; see {', '.join(failed)}")
