@@ -11,7 +11,7 @@ OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
 if [ -d .gl ] && [ ! -e /tmp/.gl_done ]; then for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig; touch /tmp/.gl_done; fi
 # A warp kernel cache brought back by an earlier call (job save_kernel_cache, parts copied into .warpcache/
 # here and carried) saves the first training's ~60 s of compilation on a fresh machine (sm_90: H100 and H200).
-if [ -d .warpcache ] && [ ! -e /tmp/.warpcache_done ]; then
+if compgen -G ".warpcache/kernels.tgz.*" > /dev/null && [ ! -e /tmp/.warpcache_done ]; then
   mkdir -p ~/.cache/warp && cat .warpcache/kernels.tgz.* | tar xzf - -C ~/.cache/warp && touch /tmp/.warpcache_done
 fi
 quiet() { grep --line-buffered -v -E "^Module |^Warp |^   (CUDA|Devices|\"c)|Kernel cache|^ +\(|^\)|Model: |MLP\(|Sequential|Linear\(|ELU\(|Distribution|torchvision|FutureWarning|return cls" ; }
