@@ -5,7 +5,7 @@
 
 Places every world on corner 0 (tilted by a random horizontal axis-angle of std --tilt rad), runs the
 deterministic policy (or legged_lab.envs.cubebot.corner_balance.CornerBalancePD) with Gaussian noise of
-std --action_noise added to its actions, observation noise off, and prints the mean corner-0 height
+std --action_noise added to its actions, without the task's training aids, and prints the mean corner-0 height
 after some steps and how many worlds are above 0.5 m (a corner, not an edge) at the end.
 """
 
@@ -16,7 +16,7 @@ import torch
 from legged_lab.envs.cubebot.corner_balance import CornerBalancePD
 from legged_lab.envs.cubebot.cubebot import CubeBot
 from legged_lab.tasks import registry
-from legged_lab.tasks.inference import load_trained
+from legged_lab.tasks.inference import judged_cfgs, load_trained
 from legged_lab.utils.cli import build_parser, fail, parse_args, run_or_exit
 
 
@@ -29,16 +29,11 @@ def main() -> None:
     args = parse_args(p)
     args.num_envs = args.num_envs or 16
 
-    def no_noise(cfg):
-        cfg.noise.add_noise = False
-        cfg.env.num_envs = args.num_envs
-
     if args.controller == "policy":
-        trained = run_or_exit(lambda: load_trained(args, prepare_env_cfg=no_noise))
+        trained = run_or_exit(lambda: load_trained(args))
         env, policy, source = trained.env, trained.policy, trained.checkpoint
-    else:
-        env_cfg, _ = run_or_exit(lambda: registry.get_cfgs(args.task))
-        no_noise(env_cfg)
+    else:  # the same env as the policy's: judged_cfgs is what load_trained builds it from
+        env_cfg, _ = run_or_exit(lambda: judged_cfgs(args))
         env, _ = run_or_exit(lambda: registry.make_env(args.task, args, env_cfg=env_cfg))
         source = "CornerBalancePD"
     if not isinstance(env, CubeBot):

@@ -4,9 +4,9 @@
     python benchmarks/falls_by_friction.py ... --set domain_rand.friction_average_with_ground=False
 
 Runs the deterministic policy in the training configuration (noise, pushes and domain randomization
-as trained) for --steps control steps and prints, per bin of the contact's friction (averaged with the ground's where the task does so), how many
-worlds terminated (not
-timed out), and the mean of the tracking term exp(-|v_cmd - v|^2 / sigma) over all worlds and steps.
+as trained) for --steps control steps and prints, per bin of the contact's friction (averaged with the
+ground's where the task does so), how many worlds terminated (not timed out), and the mean of the
+tracking term exp(-|v_cmd - v|^2 / sigma) over all worlds and steps.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=400, help="control steps to run")
     args = parse_args(p)
     args.num_envs = args.num_envs or 256
-    trained = run_or_exit(lambda: load_trained(args))
+    trained = run_or_exit(lambda: load_trained(args, keep_training_aids=True))
     env, policy = trained.env, trained.policy
     if not env.cfg.domain_rand.randomize_friction:
         fail(f"task {args.task} does not randomize friction (domain_rand.randomize_friction)")

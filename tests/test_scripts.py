@@ -206,6 +206,8 @@ def test_evaluate_writes_its_table_and_judges_cubebot_without_corner_starts(tmp_
     assert near_up < 6, near_up
     args.set, args.num_envs = ["init_state.corner_start_fraction=1.0"], 4  # asked for on the command line: kept
     assert load_trained(args).env.cfg.init_state.corner_start_fraction == 1.0
+    args.set = []  # analyses in the training configuration keep the aids
+    assert load_trained(args, keep_training_aids=True).env.cfg.init_state.corner_start_fraction == 0.25
 
 
 def test_cubebot_study_trains_the_four_presets_and_writes_one_table(tmp_path):

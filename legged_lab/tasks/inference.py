@@ -22,12 +22,20 @@ class TrainedPolicy:
         return self.checkpoint.parent
 
 
-def load_trained(args, prepare_env_cfg: Callable | None = None) -> TrainedPolicy:
-    """Build the task's env (without its training aids, then ``prepare_env_cfg(env_cfg)``) and load the run's
-    checkpoint into a runner. The command line's ``--set`` still wins over the removed aids."""
+def judged_cfgs(args, keep_training_aids: bool = False):
+    """The task's env and train configs as play and evaluation use them: without the training aids its
+    env class names (``without_training_aids``), then the command line's flags and ``--set`` (which win)."""
     env_cfg, train_cfg = registry.get_cfgs(args.task)
-    registry.get_task(args.task).env_class.without_training_aids(env_cfg)
+    if not keep_training_aids:
+        registry.get_task(args.task).env_class.without_training_aids(env_cfg)
     registry.update_cfgs_from_args(env_cfg, train_cfg, args)
+    return env_cfg, train_cfg
+
+
+def load_trained(args, prepare_env_cfg: Callable | None = None, keep_training_aids: bool = False) -> TrainedPolicy:
+    """Build the task's env (``judged_cfgs``, then ``prepare_env_cfg(env_cfg)``) and load the run's checkpoint
+    into a runner. ``keep_training_aids`` runs it in the training configuration instead (analyses)."""
+    env_cfg, train_cfg = judged_cfgs(args, keep_training_aids)
     train_cfg.runner.resume = False
     root = registry.experiment_dir(train_cfg, getattr(args, "log_root", None))
     path = registry.get_load_path(root, train_cfg.runner.load_run, train_cfg.runner.checkpoint)
