@@ -61,7 +61,7 @@ class SyncFreePPO(PPO):
             self.optimizer = torch.optim.Adam(
                 chain(self.actor.parameters(), self.critic.parameters()), lr=self.learning_rate, fused=True)
         self._lr = torch.tensor(float(self.learning_rate), device=self.device)
-        self._sums: torch.Tensor | None = None
+        self._sums = torch.zeros(3, device=self.device)  # value loss, surrogate loss, entropy of an update
         # Experimental (see docs/performance.md): replay each mini-batch step as one CUDA graph.
         self.capture_update = capture_update
         self._update_graph: torch.cuda.CUDAGraph | None = None
@@ -108,8 +108,6 @@ class SyncFreePPO(PPO):
         self._lr.fill_(self.learning_rate)  # a checkpoint load or the user may have changed it
         for group in self.optimizer.param_groups:
             group["lr"] = self._lr
-        if self._sums is None:
-            self._sums = torch.zeros(3, device=self.device)  # value loss, surrogate loss, entropy
         self._sums.zero_()
         if self.capture_update and torch.device(self.device).type in CAPTURE_DEVICES:
             self._captured_update()
