@@ -17,8 +17,7 @@ from legged_lab.utils.plots import plot_training, read_scalars
 DEFAULT_TAGS = ["Train/mean_reward", "Episode_Reward/tracking_lin_vel", "Perf/total_fps"]
 
 
-def summarize_run(run_dir: Path, tags: list[str]) -> dict:
-    scalars = read_scalars(run_dir)
+def summarize_run(run_dir: Path, scalars: dict, tags: list[str]) -> dict:
     out = {"run": str(run_dir)}
     if "Perf/total_fps" in scalars:
         steps, fps = scalars["Perf/total_fps"]
@@ -48,7 +47,8 @@ def main() -> None:
         if not folder.is_dir():
             raise SystemExit(f"error: run folder not found: {folder}")
         runs[label or folder.name] = folder
-    known = set().union(*(read_scalars(folder) for folder in runs.values()))
+    scalars = {label: read_scalars(folder) for label, folder in runs.items()}  # event files read once
+    known = set().union(*scalars.values())
     for tag in args.tags:
         if tag not in known:
             near = difflib.get_close_matches(tag, sorted(known), n=1, cutoff=0.85)
@@ -56,9 +56,9 @@ def main() -> None:
                 raise SystemExit(f"error: no run logs the tag '{tag}'; did you mean {near[0]}?")
             print(f"note: no run logs '{tag}' (yet): its panel stays empty")
     output = Path(args.output) if args.output else next(iter(runs.values())) / "plots" / "training.png"
-    plot_training(runs, args.tags, output)
+    plot_training(scalars, args.tags, output)
     for label, folder in runs.items():
-        summary = summarize_run(folder, args.tags)
+        summary = summarize_run(folder, scalars[label], args.tags)
         print(f"[{label}]")
         for key, value in summary.items():
             print(f"  {key}: {value:.4g}" if isinstance(value, float) else f"  {key}: {value}")

@@ -64,12 +64,11 @@ def read_scalars(run_dir: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]
     return out
 
 
-def plot_training(runs: dict[str, str | Path], tags: list[str], path: str | Path, title: str = "") -> Path:
-    """Training curves of one or more runs (label -> run folder), one subplot per tag."""
+def plot_training(runs: dict[str, dict], tags: list[str], path: str | Path, title: str = "") -> Path:
+    """Training curves of one or more runs (label -> the run's ``read_scalars``), one subplot per tag."""
     plt = pyplot()
     fig, axes = plt.subplots(1, len(tags), figsize=(5.0 * len(tags), 3.4), squeeze=False)
-    for label, run in runs.items():
-        scalars = read_scalars(run)
+    for label, scalars in runs.items():
         for ax, tag in zip(axes.flat, tags):
             if tag in scalars:
                 steps, values = scalars[tag]
