@@ -13,7 +13,8 @@ steps/s against num_envs.
 
 ``--profile`` adds where an env step's time goes (CUDA kernel time of physics vs torch ops, against
 the step's wall time: a wall time well above the kernel time means the host's launches are the
-bottleneck). ``--set`` applies config overrides (e.g. ``sim.iterations=4``) and ``--stages physics``
+bottleneck), and the same split for one PPO update (``upd ms`` wall, ``upd krn ms`` torch kernels).
+``--set`` applies config overrides (e.g. ``sim.iterations=4``) and ``--stages physics``
 measures only (1), for quick A/B runs of simulator settings.
 """
 
@@ -74,17 +75,22 @@ def raw_physics(env, steps: int) -> float:
     return env.num_envs * steps / elapsed
 
 
-def kernel_time_split(fn, steps: int) -> dict:
-    """CUDA kernel time per call of fn, split into warp kernels (physics, PD) and torch's, by the profiler."""
+def kernel_time_split(fn, steps: int, prefix: str = "") -> dict:
+    """CUDA kernel time per call of fn, split into warp kernels (physics, PD) and torch's, by the profiler,
+    and the call's wall time (kernel time well below it: the GPU waits for launches)."""
     from torch.profiler import ProfilerActivity, profile
 
     activities = [ProfilerActivity.CPU] + ([ProfilerActivity.CUDA] if torch.cuda.is_available() else [])
     fn()
     with profile(activities=activities) as prof:
+        if torch.cuda.is_available():
+            torch.cuda.synchronize()
+        start = time.perf_counter()
         for _ in range(steps):
             fn()
         if torch.cuda.is_available():
             torch.cuda.synchronize()
+        wall_s = time.perf_counter() - start
     warp_us = torch_us = 0.0
     launches = 0
     for event in prof.key_averages():
@@ -97,8 +103,8 @@ def kernel_time_split(fn, steps: int) -> dict:
         else:
             torch_us += device_us
             launches += event.count
-    return {"warp_kernel_ms": warp_us / steps / 1e3, "torch_kernel_ms": torch_us / steps / 1e3,
-            "torch_kernels": launches / steps}
+    return {f"{prefix}warp_kernel_ms": warp_us / steps / 1e3, f"{prefix}torch_kernel_ms": torch_us / steps / 1e3,
+            f"{prefix}torch_kernels": launches / steps, f"{prefix}profiled_wall_ms": wall_s / steps * 1e3}
 
 
 def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations: int,
@@ -174,6 +180,11 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
             # The rest of an iteration after collecting its steps: PPO's update (and the storage work).
             "learn_s_estimate": max(iteration_s - collection_s, 0.0),
         })
+        if profile:  # the PPO update alone, on the last rollout's data (the policy it changes is discarded)
+            try:
+                result.update(kernel_time_split(runner.alg.update, 2, prefix="update_"))
+            except RuntimeError as exc:
+                print(f"update profile skipped: {exc}")
     result.update({"diverged_world_steps": float(diverged), "overflowed_worlds": int(env.sim.overflowed_worlds())})
     return result
 
@@ -235,6 +246,7 @@ def main() -> None:
         ("rollout/s", "rollout_steps_per_s", "12.3g"), ("train/s", "train_steps_per_s", "12.3g"),
         ("learn s", "learn_s_estimate", "9.3f"), ("warp ms", "warp_kernel_ms", "9.2f"),
         ("torch ms", "torch_kernel_ms", "9.2f"), ("step ms", "env_step_ms", "9.2f"),
+        ("upd ms", "update_profiled_wall_ms", "9.1f"), ("upd krn ms", "update_torch_kernel_ms", "11.1f"),
         ("MB/world", "env_memory_bytes_per_world", "10.3f"), ("diverged", "diverged_world_steps", "9.0f"),
     ]
     columns = [c for c in columns if c[1] in results[0]]

@@ -235,7 +235,7 @@ def test_benchmark_prints_one_table_and_writes_json_and_plot(tmp_path):
     import json
 
     out = run_script("benchmark.py", "--task", "cubebot", "--num_envs", "4", "8", "--steps", "5", "--iterations",
-                     "1", "--device", "cpu", "--set", "sim.iterations=4", "--out", str(tmp_path))
+                     "1", "--device", "cpu", "--set", "sim.iterations=4", "--profile", "--out", str(tmp_path))
     table = [line for line in out.stdout.splitlines() if line.startswith(("task ", "cubebot "))]
     assert len(table) == 3 and table[0].split()[:4] == ["task", "envs", "physics/s", "ceiling/s"], out.stdout
     (record,) = tmp_path.glob("*.json")
@@ -251,6 +251,7 @@ def test_benchmark_prints_one_table_and_writes_json_and_plot(tmp_path):
         assert r["ceiling_env_steps_per_s"] == pytest.approx(r["physics_steps_per_s"] / r["decimation"])
         assert r["env_to_ceiling"] == pytest.approx(r["env_steps_per_s"] / r["ceiling_env_steps_per_s"])
         assert r["diverged_world_steps"] == 0 and r["overflowed_worlds"] == 0
+        assert r["update_profiled_wall_ms"] > 0.0  # --profile timed one PPO update on its own
 
 
 def test_plot_training_plots_and_summarizes_a_run_and_names_a_mistyped_tag(trained_run, tmp_path):
