@@ -14,27 +14,50 @@ import collections
 import sys
 
 import torch
-from torch.profiler import ProfilerActivity, profile
+from torch.profiler import ProfilerActivity, profile, record_function
 
 from legged_lab.tasks import registry
 
 
-def count(task: str, steps: int = 10) -> collections.Counter:
+# The parts of an env step the ops are attributed to (innermost wins: resets also refresh observations' inputs).
+PHASES = ("_refresh_base_state", "_post_physics_step_callback", "check_termination", "compute_reward", "reset_idx",
+          "compute_observations", "_update_logs")
+
+
+def count(task: str, steps: int = 10) -> tuple[collections.Counter, collections.Counter]:
+    """Top-level aten ops per env.step (physics left out), as a CUDA step runs them: the masked reset every
+    step. Returns (ops by name, ops by phase of the step)."""
     env_cfg, _ = registry.get_cfgs(task)
     env_cfg.env.num_envs = 64
     env, _ = registry.make_env(task, None, env_cfg=env_cfg)
+    env.skip_empty_resets = False  # what a CUDA step does (on the CPU a host check skips empty resets)
     actions = torch.zeros(env.num_envs, env.num_actions)
     for _ in range(3):
         env.step(actions)
     env.sim.step = lambda: None  # leave the physics out: only the torch work between graph launches
+    for phase in PHASES:
+        method = getattr(env, phase, None)
+        if method is None:  # a phase of another env class
+            continue
+
+        def labelled(*args, _method=method, _phase=phase, **kwargs):
+            with record_function(f"phase::{_phase}"):
+                return _method(*args, **kwargs)
+        setattr(env, phase, labelled)
     with profile(activities=[ProfilerActivity.CPU]) as prof:
         for _ in range(steps):
             env.step(actions)
-    ops = collections.Counter()
+    ops, phases = collections.Counter(), collections.Counter()
     for event in prof.events():
-        if event.name.startswith("aten::") and event.cpu_parent is None:
-            ops[event.name] += 1
-    return collections.Counter({k: v / steps for k, v in ops.items()})
+        if not event.name.startswith("aten::") or (event.cpu_parent and event.cpu_parent.name.startswith("aten::")):
+            continue
+        ops[event.name] += 1
+        parent = event.cpu_parent
+        while parent is not None and not parent.name.startswith("phase::"):
+            parent = parent.cpu_parent
+        phases[parent.name[len("phase::"):] if parent else "other (actions, targets, checks, outputs)"] += 1
+    per_step = lambda counter: collections.Counter({k: v / steps for k, v in counter.items()})  # noqa: E731
+    return per_step(ops), per_step(phases)
 
 
 def count_update(task: str) -> tuple[collections.Counter, int]:
@@ -63,12 +86,15 @@ def count_update(task: str) -> tuple[collections.Counter, int]:
 
 if __name__ == "__main__":
     for task in sys.argv[1:] or ["anymal_flat"]:
-        ops = count(task)
+        ops, phases = count(task)
         views = sum(v for k, v in ops.items() if k in ("aten::slice", "aten::select", "aten::view", "aten::expand",
                                                           "aten::unsqueeze", "aten::alias", "aten::as_strided"))
         print(f"{task}: {sum(ops.values()):.0f} top-level aten ops per env.step, {views:.0f} of them views")
         for name, n in ops.most_common(10):
             print(f"  {name:32s} {n:.0f}")
+        print("  by phase of the step:")
+        for name, n in phases.most_common():
+            print(f"    {name:42s} {n:.0f}")
         ops, steps = count_update(task)
         print(f"{task}: {sum(ops.values()):.0f} top-level aten ops per PPO mini-batch step (eager), "
               f"{steps} such steps per update")

@@ -381,6 +381,22 @@ def test_corner_starts_take_the_configured_share_of_resets():
     assert not (quat_rotate(plain.root_quat, up.expand(64, 3))[:, 2] > 0.9999).any()
 
 
+def test_corner_pose_tilts_the_corner_by_the_tilt_angle():
+    """_corner_quat(tilt): corner 0 straight up for no tilt; a horizontal axis-angle tilt leans it from the
+    vertical by exactly |tilt| (the matmul form agrees with the Hamilton product it replaces)."""
+    from legged_lab.utils.math import quat_mul, quat_mul_matrix
+
+    env = CubeBot(_cubebot_cfg(2), device="cpu")
+    torch.manual_seed(1)
+    a, b = torch.nn.functional.normalize(torch.randn(2, 5, 4), dim=-1)
+    for i in range(5):
+        torch.testing.assert_close(a[i] @ quat_mul_matrix(b[i]), quat_mul(a[i], b[i]))
+    tilt = torch.tensor([[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.0, -0.2, 0.0], [0.1, 0.25, 0.0]])
+    up = (env.corner_offsets[0] / env.corner_offsets[0].norm()).expand(len(tilt), 3)
+    corner_dir = quat_rotate(env._corner_quat(tilt), up)
+    torch.testing.assert_close(torch.acos(corner_dir[:, 2].clamp(max=1.0)), tilt.norm(dim=1), atol=2e-3, rtol=0)
+
+
 def test_corner_start_share_outside_0_1_is_a_config_error():
     from legged_lab.utils.config import ConfigError
 

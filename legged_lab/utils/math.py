@@ -34,6 +34,14 @@ def quat_mul(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
     )
 
 
+def quat_mul_matrix(b: torch.Tensor) -> torch.Tensor:
+    """The 4x4 matrix M with quat_mul(a, b) == a @ M for quaternion rows a: multiplying many quaternions
+    by one fixed b in a single matmul instead of ~30 elementwise kernels."""
+    bw, bx, by, bz = b.unbind(-1)
+    return torch.stack((torch.stack((bw, bx, by, bz)), torch.stack((-bx, bw, -bz, by)),
+                        torch.stack((-by, bz, bw, -bx)), torch.stack((-bz, -by, bx, bw))))
+
+
 def quat_from_yaw(yaw: torch.Tensor) -> torch.Tensor:
     half = 0.5 * yaw
     zeros = torch.zeros_like(yaw)

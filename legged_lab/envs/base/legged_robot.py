@@ -63,6 +63,9 @@ class LeggedRobot(VecEnv):
         self.terrain = self.robot.terrain  # a Terrain for mesh_type "heightfield", else None
         self.heightfield = cfg.terrain.mesh_type == "heightfield"
         self.floating_base = not cfg.asset.fix_base_link
+        # On the CPU a host check skips the masked reset when no world resets; on CUDA it runs every step,
+        # masked, because the check would stall the GPU queue (and cannot be captured in a graph).
+        self.skip_empty_resets = self.device.type == "cpu"
         self._init_joints()
         randomized = []
         if cfg.domain_rand.randomize_friction:
@@ -147,6 +150,9 @@ class LeggedRobot(VecEnv):
         self.last_actions = torch.zeros_like(self.actions)
         self.last_dof_vel = torch.zeros(n, self.num_dof, device=dev)
         self.commands = torch.zeros(n, self.cfg.commands.num_commands, device=dev)
+        r = self.cfg.commands.ranges
+        bounds = torch.tensor([r.lin_vel_x, r.lin_vel_y, r.ang_vel_yaw, r.heading], device=dev)[: self.commands.shape[1]]
+        self._command_low, self._command_span = bounds[:, 0], bounds[:, 1] - bounds[:, 0]
         os = self.cfg.normalization.obs_scales
         self.commands_scale = torch.tensor([os.lin_vel, os.lin_vel, os.ang_vel], device=dev)
         self.rew_buf = torch.zeros(n, device=dev)
@@ -407,12 +413,13 @@ class LeggedRobot(VecEnv):
                 self.cfg.commands.heading_stiffness * wrap_to_pi(self.commands[:, 3] - heading), lo, hi)
 
     def _resample_commands(self, mask: torch.Tensor) -> None:
-        r, n, dev = self.cfg.commands.ranges, self.num_envs, self.device
-        new = torch.empty(n, self.commands.shape[1], device=dev)
-        for col, (lo, hi) in enumerate([r.lin_vel_x, r.lin_vel_y, r.ang_vel_yaw, r.heading][: new.shape[1]]):
-            new[:, col].uniform_(lo, hi)
-        small = torch.norm(new[:, :2], dim=1) < self.cfg.commands.small_command_threshold
-        new[:, :2] *= (~small).unsqueeze(1)
+        """New commands, uniform in their ranges, for the worlds in mask; small xy commands become zero.
+        (Every world draws and the mask selects: this runs every step, so it is kept to a few kernels.)"""
+        if not self.commands.shape[1]:  # a task without commands (cubebot)
+            return
+        new = torch.addcmul(self._command_low, torch.rand_like(self.commands), self._command_span)
+        xy = new[:, :2]
+        xy *= (torch.linalg.vector_norm(xy, dim=1, keepdim=True) >= self.cfg.commands.small_command_threshold)
         self.commands[:] = torch.where(mask.unsqueeze(1), new, self.commands)
 
     def _push_robots(self) -> None:
@@ -451,7 +458,7 @@ class LeggedRobot(VecEnv):
 
     def reset_idx(self, mask: torch.Tensor) -> None:
         """Reset the worlds where mask is True: joints, root state, commands, buffers, episode logs."""
-        if self.device.type == "cpu" and not bool(mask.any()):
+        if self.skip_empty_resets and not bool(mask.any()):
             self._update_logs(mask)
             return
         if self.heightfield and self.cfg.terrain.curriculum and self._curriculum_ready:

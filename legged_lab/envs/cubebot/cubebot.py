@@ -13,7 +13,7 @@ import torch
 
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.utils.config import ConfigError
-from legged_lab.utils.math import quat_mul, quat_rotate
+from legged_lab.utils.math import quat_mul_matrix, quat_rotate
 
 
 class CubeBot(LeggedRobot):
@@ -32,6 +32,9 @@ class CubeBot(LeggedRobot):
                                            dtype=torch.float32, device=self.device)
         self.bumper_radius = float(self.mj_model.geom_size[self.mj_model.body_geomadr[self.first_corner], 0])
         self.corner_up_quat = self._quat_corner_up()
+        self._times_corner_up = quat_mul_matrix(self.corner_up_quat)  # q @ this == quat_mul(q, corner_up_quat)
+        tilt = self.cfg.init_state.corner_start_tilt
+        self._tilt_std = torch.tensor([tilt, tilt, 0.0], device=self.device)  # no yaw: it only turns the cube
         self.max_wheel_speed = self.cfg.control.action_scale
 
     def _reset_root_states(self, mask: torch.Tensor) -> None:
@@ -39,8 +42,7 @@ class CubeBot(LeggedRobot):
         share = self.cfg.init_state.corner_start_fraction
         if share > 0.0:  # some resets start on the corner pose instead (reference-state initialization)
             on_corner = mask & (torch.rand(self.num_envs, device=self.device) < share)
-            tilt = torch.randn(self.num_envs, 3, device=self.device) * self.cfg.init_state.corner_start_tilt
-            tilt[:, 2] = 0.0
+            tilt = torch.randn(self.num_envs, 3, device=self.device) * self._tilt_std
             self.root_quat[:] = torch.where(on_corner.unsqueeze(1), self._corner_quat(tilt), self.root_quat)
         self._rest_on_floor(mask, self.cfg.init_state.drop_height)
 
@@ -62,9 +64,9 @@ class CubeBot(LeggedRobot):
 
     def _corner_quat(self, tilt: torch.Tensor) -> torch.Tensor:
         """The corner-up orientation tilted by the axis-angle vectors ``tilt`` (worlds, 3)."""
-        angle = tilt.norm(dim=1, keepdim=True).clamp(min=1e-9)
-        return quat_mul(torch.cat([torch.cos(angle / 2), tilt / angle * torch.sin(angle / 2)], dim=1),
-                        self.corner_up_quat.expand(len(tilt), 4))
+        angle = torch.linalg.vector_norm(tilt, dim=1, keepdim=True).clamp(min=1e-9)
+        half = 0.5 * angle
+        return torch.cat([torch.cos(half), tilt * (torch.sin(half) / angle)], dim=1) @ self._times_corner_up
 
     def place_on_corner(self, tilt: torch.Tensor) -> None:
         """Every world at rest on the corner pose tilted by ``tilt`` (see _corner_quat), the lowest bumper
