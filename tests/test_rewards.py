@@ -330,3 +330,19 @@ def test_episode_sums_move_to_last_episode_on_reset(env):
     # Logged per second of episode: mean over the worlds that reset / 20 s.
     logged = float(env.extras["log"]["Episode_Reward/tracking_lin_vel"])
     assert logged == pytest.approx(0.06 / 20.0, rel=1e-5)
+
+
+def test_reward_signal_shrinks_as_the_action_noise_grows():
+    """benchmarks/reward_signal.py: noisier actions raise the joint-acceleration and action-rate penalties,
+    so more of ANYmal's clipped rewards are exactly 0 (the analysis behind docs/results.md's "Seeds")."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "reward_signal.py"
+    spec = importlib.util.spec_from_file_location("reward_signal", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    quiet, noisy = (module.reward_signal("anymal_flat", std, steps=50, num_envs=8, overrides=[]) for std in (0.0, 3.0))
+    assert noisy["zero_share"] > quiet["zero_share"] + 0.3
+    assert noisy["terms"]["dof_acc"] < 10 * quiet["terms"]["dof_acc"] < 0.0
+    assert noisy["terms"]["action_rate"] < quiet["terms"]["action_rate"] == 0.0  # zero actions never change
