@@ -240,6 +240,9 @@ class LeggedRobot(VecEnv):
                     raise ConfigError(f"unknown observation term '{name}' in observations.{group}; "
                                       f"known terms: {', '.join(known)}")
         self.obs_terms = {g: [getattr(self, f"_obs_{k}") for k in getattr(obs_cfg, g)] for g in ("policy", "critic")}
+        # Each term is computed once per step, also when both groups use it (they usually are the same list).
+        self._obs_names = {g: list(getattr(obs_cfg, g)) for g in ("policy", "critic")}
+        self._obs_fns = {name: getattr(self, f"_obs_{name}") for names in self._obs_names.values() for name in names}
         # Noise vector of the policy group, built from the sizes of the terms.
         noise_table = self._observation_noise()
         parts = [torch.full((fn().shape[1],), noise_table.get(name, 0.0), device=self.device)
@@ -375,8 +378,11 @@ class LeggedRobot(VecEnv):
         self.last_dof_vel[:] = self.dof_vel
         # rsl-rl's per-step NaN check costs host round trips; this one is read every check interval.
         # (A sum is non-finite when any of its terms is.)
-        self._nonfinite_seen |= ~torch.isfinite(
-            self.rew_buf.sum() + self.obs_dict["policy"].sum() + self.obs_dict["critic"].sum())
+        policy, critic = self.obs_dict["policy"], self.obs_dict["critic"]
+        total = self.rew_buf.sum() + policy.sum()
+        if critic is not policy:  # often one tensor (compute_observations)
+            total = total + critic.sum()
+        self._nonfinite_seen |= ~torch.isfinite(total)
 
     def _host_step(self, replayed: bool) -> None:
         """The host's part of a step: counters, pushes at their interval, periodic checks, outputs."""
@@ -553,14 +559,15 @@ class LeggedRobot(VecEnv):
 
     def compute_observations(self) -> None:
         clip = self.cfg.normalization.clip_observations
-        policy = torch.cat([fn() for fn in self.obs_terms["policy"]], dim=-1)
-        critic = torch.cat([fn() for fn in self.obs_terms["critic"]], dim=-1)
-        if self.add_noise:
+        terms = {name: fn() for name, fn in self._obs_fns.items()}
+        policy = torch.cat([terms[name] for name in self._obs_names["policy"]], dim=-1)
+        shared = self._obs_names["critic"] == self._obs_names["policy"]
+        critic = policy if shared else torch.cat([terms[name] for name in self._obs_names["critic"]], dim=-1)
+        if self.add_noise:  # the policy's observations only: the critic sees them clean
             policy = policy + (2.0 * torch.rand_like(policy) - 1.0) * self.noise_scale_vec
-        self.obs_dict = TensorDict(
-            {"policy": torch.clamp(policy, -clip, clip), "critic": torch.clamp(critic, -clip, clip)},
-            batch_size=[self.num_envs], device=self.device,
-        )
+        policy = torch.clamp(policy, -clip, clip)
+        critic = policy if shared and not self.add_noise else torch.clamp(critic, -clip, clip)
+        self.obs_dict = TensorDict({"policy": policy, "critic": critic}, batch_size=[self.num_envs], device=self.device)
 
     # ---------------------------------------------------------------------------------------------
     # evaluation and plots
