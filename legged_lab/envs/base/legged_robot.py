@@ -239,14 +239,14 @@ class LeggedRobot(VecEnv):
                     known = sorted(m[len("_obs_"):] for m in dir(self) if m.startswith("_obs_"))
                     raise ConfigError(f"unknown observation term '{name}' in observations.{group}; "
                                       f"known terms: {', '.join(known)}")
-        self.obs_terms = {g: [getattr(self, f"_obs_{k}") for k in getattr(obs_cfg, g)] for g in ("policy", "critic")}
         # Each term is computed once per step, also when both groups use it (they usually are the same list).
         self._obs_names = {g: list(getattr(obs_cfg, g)) for g in ("policy", "critic")}
         self._obs_fns = {name: getattr(self, f"_obs_{name}") for names in self._obs_names.values() for name in names}
+        self._obs_groups_shared = self._obs_names["critic"] == self._obs_names["policy"]
         # Noise vector of the policy group, built from the sizes of the terms.
         noise_table = self._observation_noise()
-        parts = [torch.full((fn().shape[1],), noise_table.get(name, 0.0), device=self.device)
-                 for name, fn in zip(obs_cfg.policy, self.obs_terms["policy"])]
+        parts = [torch.full((self._obs_fns[name]().shape[1],), noise_table.get(name, 0.0), device=self.device)
+                 for name in self._obs_names["policy"]]
         self.noise_scale_vec = torch.cat(parts) * self.cfg.noise.noise_level
         self.add_noise = self.cfg.noise.add_noise
         self.num_obs = int(self.noise_scale_vec.shape[0])
@@ -561,7 +561,7 @@ class LeggedRobot(VecEnv):
         clip = self.cfg.normalization.clip_observations
         terms = {name: fn() for name, fn in self._obs_fns.items()}
         policy = torch.cat([terms[name] for name in self._obs_names["policy"]], dim=-1)
-        shared = self._obs_names["critic"] == self._obs_names["policy"]
+        shared = self._obs_groups_shared
         critic = policy if shared else torch.cat([terms[name] for name in self._obs_names["critic"]], dim=-1)
         if self.add_noise:  # the policy's observations only: the critic sees them clean
             policy = policy + (2.0 * torch.rand_like(policy) - 1.0) * self.noise_scale_vec
