@@ -17,6 +17,10 @@ fi
 quiet() { grep --line-buffered -v -E "^Module |^Warp |^   (CUDA|Devices|\"c)|Kernel cache|^ +\(|^\)|Model: |MLP\(|Sequential|Linear\(|ELU\(|Distribution|torchvision|FutureWarning|return cls" ; }
 newest() { ls -d /tmp/logs/$1/*/ | tail -1; }
 extra_set() { for kv in ${EXTRA_SET:-}; do printf -- '--set %s ' "$kv"; done; }
+# A run spec NAME:KEY=VALUE[,KEY=VALUE]: its overrides as train.py's repeated flags, or as one list (benchmark.py).
+spec_flags() { for kv in $(echo "${1#*:}" | tr ',' ' '); do printf -- '--set %s ' "$kv"; done; }
+spec_list() { echo "${1#*:}" | tr ',' ' '; }
+keep_last_checkpoint() { (cd "$1" && ls model_*.pt | sort -V | head -n -1 | xargs -r rm); }
 case "$1" in
   graph_check)
     # The CUDA-graph tests, each switch on its own; the switches whose tests pass go to /tmp/extra_set.
@@ -97,8 +101,7 @@ case "$1" in
       || echo "Episode_Reward/tracking_lin_vel Train/mean_episode_length Perf/total_fps")
     nvidia-smi --query-gpu=name --format=csv,noheader; runs=""
     for spec in $3; do
-      name=${spec%%:*}; sets=""
-      for kv in $(echo "${spec#*:}" | tr ',' ' '); do sets="$sets --set $kv"; done
+      name=${spec%%:*}; sets=$(spec_flags "$spec")
       /usr/bin/time -f "$name wall %e s" timeout ${4:-200} python scripts/train.py --task=$task --headless \
         --log_root /tmp/logs --run_name "$name" $sets $(extra_set) 2>&1 | quiet > "/tmp/${task}_$name.log"
       grep -h "wall" "/tmp/${task}_$name.log"; run=$(ls -d /tmp/logs/$exp/*_$name/ | tail -1); runs="$runs $name=$run"
@@ -106,7 +109,7 @@ case "$1" in
         timeout 120 python scripts/evaluate.py --task=cubebot --log_root /tmp/logs --load_run "$(basename "$run")" \
           --episodes 1000 2>&1 | grep -E "second_half_mean|standing_on_corner|wheel_speed_penalty/sum|rror" | sed "s/^/$name  /"
       fi
-      (cd "$run" && ls model_*.pt | sort -V | head -n -1 | xargs -r rm)
+      keep_last_checkpoint "$run"
     done
     python scripts/plot_training.py $runs -o "$OUT/${task}_sequence.png" --tags $tags 2>&1 \
       | grep -E "^\[|mean_steps_per_s|train_seconds|\(last\)|\(max\)|rror" | tee "$OUT/${task}_sequence.txt"
@@ -117,7 +120,7 @@ case "$1" in
     specs=${2:-"default: ep4:train.algorithm.num_learning_epochs=4 ep4_mb2:train.algorithm.num_learning_epochs=4,train.algorithm.num_mini_batches=2"}
     bash "$0" train_sequence cubebot "$specs" ${3:-150}
     for spec in $specs; do
-      sets=$(echo "${spec#*:}" | tr ',' ' ')
+      sets=$(spec_list "$spec")
       timeout 100 python scripts/benchmark.py --task cubebot --num_envs 4096 --profile ${sets:+--set $sets} \
         --out "$OUT/bench_cubebot" 2>&1 | quiet | grep -E "^task|^cubebot|overrides|rror"
     done | tee "$OUT/cubebot_update_bench.txt"
@@ -168,7 +171,7 @@ case "$1" in
     python scripts/plot_training.py $runs -o "$OUT/cubebot_study_training.png" \
       --tags Episode_Reward/corner_height Episode_Reward/wheel_speed 2>&1 | tail -1
     # Under the 16 MiB a returned file may have: last checkpoints only, the videos as study_play.tgz.
-    for d in /tmp/logs/cubebot_penalty_*/*/; do (cd "$d" && ls model_*.pt | sort -V | head -n -1 | xargs -r rm); done
+    for d in /tmp/logs/cubebot_penalty_*/*/; do keep_last_checkpoint "$d"; done
     tar czf "$OUT/study_runs.tgz" --exclude='*.mp4' -C /tmp/logs $(cd /tmp/logs && ls -d cubebot_penalty_*)
     tar czf "$OUT/study_play.tgz" -C /tmp study_play ;;
   cubebot_variants)
@@ -177,8 +180,7 @@ case "$1" in
     # default is session 5's second round, spelled out against today's config (the first, at multiplier 0.5: corner0.25, corner0.5, noise0.3,
     # corner0.25_noise0.3, its1220); it found cubebot's config (docs/results.md).
     for spec in ${2:-m0.1_seed2:rewards.scales.wheel_speed=-0.1,train.seed=2,init_state.corner_start_fraction=0 m0.05:rewards.scales.wheel_speed=-0.05,init_state.corner_start_fraction=0 m0.2:rewards.scales.wheel_speed=-0.2,init_state.corner_start_fraction=0 m0.1_corner0.25:rewards.scales.wheel_speed=-0.1,init_state.corner_start_fraction=0.25}; do
-      name=${spec%%:*}; sets=""
-      for kv in $(echo "${spec#*:}" | tr ',' ' '); do sets="$sets --set $kv"; done
+      name=${spec%%:*}; sets=$(spec_flags "$spec")
       /usr/bin/time -f "$name wall %e s" timeout ${3:-400} python scripts/train.py --task=cubebot --headless --log_root /tmp/logs \
         --run_name "$name" $sets $(extra_set) > "/tmp/cubebot_$name.log" 2>&1 &
     done
@@ -192,7 +194,7 @@ case "$1" in
     for d in /tmp/logs/cubebot/*/; do
       run=$(basename "$d"); name=${run#*_*_}
       grep -E "second_half_mean|standing_on_corner|wheel_speed_penalty/sum|rror" "/tmp/eval_$name.txt" | sed "s/^/$name  /"
-      (cd "$d" && ls model_*.pt | sort -V | head -n -1 | xargs -r rm)
+      keep_last_checkpoint "$d"
       grep -h "wall" "/tmp/cubebot_$name.log"; grep -E "Learning iteration" "/tmp/cubebot_$name.log" | tail -1
     done | tee "$OUT/cubebot_variants.txt"
     tar czf "$OUT/cubebot_variants.tgz" -C /tmp/logs cubebot -C /tmp $(cd /tmp && ls cubebot_*.log) ;;
