@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch
@@ -243,3 +245,34 @@ def test_standing_anymal_stays_put(clean_anymal):
     assert float(slide.max()) < 0.01  # feet stay within 1 cm
     assert float((height_start - env.root_pos[:, 2]).abs().max()) < 0.01  # base height within 1 cm
     torch.testing.assert_close(env.dof_pos[:, [0, 3, 6, 9]], torch.zeros(4, 4), atol=0.05, rtol=0)  # HAA
+
+
+def _profile_physics_module():
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "profile_physics.py"
+    spec = importlib.util.spec_from_file_location("profile_physics", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_physics_profile_names_warp_kernels_and_their_stage():
+    """benchmarks/profile_physics.py: a warp CUDA symbol maps to its Python kernel (a factory's name for a
+    closure) and that to MuJoCo Warp's module; torch's kernels are not taken for warp's."""
+    module = _profile_physics_module()
+    assert module.kernel_name("_solve_init_dof__locals__kernel_3f2a9b1c_cuda_kernel_forward") == "_solve_init_dof"
+    assert module.kernel_name("_joint_torque_kernel_0a1b2c3d_cuda_kernel_forward") == "_joint_torque_kernel"
+    assert module.kernel_name("void at::native::vectorized_elementwise_kernel<4, at::native::FillFunctor<float>>") is None
+    stages = module.kernel_stage_map()
+    assert stages["_solve_init_dof"] == "solver" and stages["kinematics"] == "smooth"
+    assert stages["collision"] == "collision_driver"
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="the profiler sees warp's kernels on CUDA only")
+def test_physics_profile_on_gpu_accounts_for_the_solver():
+    module = _profile_physics_module()
+    result = module.profile_physics("anymal_flat", num_envs=64, steps=5, overrides=["sim.iterations=3"], warmup_steps=5)
+    assert result["stages_us_per_step"]["solver"] > 0 and result["launches_per_step"] > 20
+    assert 1 <= result["solver_iterations"]["max"] <= 3
+    assert result["constraint_rows"]["max"] <= result["constraint_rows"]["njmax"]
