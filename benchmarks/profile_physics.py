@@ -110,7 +110,7 @@ def print_profile(result: dict, top: int) -> None:
           + f": {total:.0f} µs of kernels per physics step, {result['launches_per_step']:.0f} launches")
     it, rows = result["solver_iterations"], result["constraint_rows"]
     print(f"  Newton iterations per world: mean {it['mean']:.1f}, max {it['max']:.0f}, "
-          f"{it['share_at_cap']:.0%} at the cap; constraint rows mean {rows['mean']:.1f}, "
+          f"{it['share_at_cap']:.1%} at the cap; constraint rows mean {rows['mean']:.1f}, "
           f"max {rows['max']:.0f} of njmax {rows['njmax']}")
     print("  by stage:  " + ", ".join(f"{s} {us:.0f} µs ({us / total:.0%})"
                                      for s, us in result["stages_us_per_step"].items()))

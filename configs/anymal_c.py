@@ -52,6 +52,13 @@ class AnymalCFlatCfg(LeggedRobotCfg):
             torques = -0.000025
             feet_air_time = 2.0
 
+    class sim(LeggedRobotCfg.sim):
+        # Worlds converge in 4.2 Newton iterations on average (benchmarks/profile_physics.py), but the batch
+        # runs until its slowest world stops. 4/8: training 485 k -> 656 k env steps/s at 4096 worlds, learning
+        # unchanged (tracking 0.86-0.90 over five seeds either way; H200, docs/results.md "Seeds").
+        iterations = 4
+        ls_iterations = 8
+
 
 class AnymalCFlatCfgPPO(LeggedRobotCfgPPO):
     class runner(LeggedRobotCfgPPO.runner):
@@ -61,11 +68,18 @@ class AnymalCFlatCfgPPO(LeggedRobotCfgPPO):
     class actor(LeggedRobotCfgPPO.actor):
         hidden_dims = [128, 64, 32]
 
+        class distribution_cfg(LeggedRobotCfgPPO.actor.distribution_cfg):
+            # legged_gym's 1.0 left 1 in 3 seeds unable to stand: with PD torques applied at once (no actuator
+            # network) nearly every step's reward is clipped to 0 at that noise (benchmarks/reward_signal.py).
+            # 0.5: five of five seeds reach tracking 0.87-0.90 in 300 iterations (docs/results.md "Seeds").
+            init_std = 0.5
+
     class critic(LeggedRobotCfgPPO.critic):
         hidden_dims = [128, 64, 32]
 
     class algorithm(LeggedRobotCfgPPO.algorithm):
         entropy_coef = 0.01
+        capture_update = True  # CUDA: each mini-batch step one graph replay (17-40 % faster end to end, session 6)
 
 
 register("anymal_flat", LeggedRobot, AnymalCFlatCfg, AnymalCFlatCfgPPO, aliases=("anymal_c_flat",))
@@ -88,6 +102,9 @@ class AnymalCRoughCfg(AnymalCFlatCfg):
 
     class domain_rand(AnymalCFlatCfg.domain_rand):
         friction_range = [0.5, 1.25]
+
+    class sim(LeggedRobotCfg.sim):
+        pass  # MuJoCo's 10/20 Newton iterations: the flat task's 4/8 is not yet trained on heightfields
 
     class rewards(AnymalCFlatCfg.rewards):
         max_contact_force = 500.0

@@ -81,6 +81,11 @@ class CubeBotCfg(LeggedRobotCfg):
 
     class sim(LeggedRobotCfg.sim):
         dt = 1.0 / 120.0
+        # Worlds converge in 1.7 Newton iterations on average (benchmarks/profile_physics.py); the cap only
+        # bounds the slowest, whom the whole batch waits for. 4/8: training 0.90 -> 1.05 M env steps/s at
+        # 4096 worlds and the corner held (0.516, 0.520 m over two seeds vs 0.500 m at 10/20; H200, docs/results.md).
+        iterations = 4
+        ls_iterations = 8
 
 
 class CubeBotCfgPPO(LeggedRobotCfgPPO):

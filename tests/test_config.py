@@ -79,7 +79,7 @@ def test_class_to_dict_is_plain_and_complete(cfgs):
     t = class_to_dict(train_cfg)
     assert t["seed"] == 1
     assert t["actor"]["hidden_dims"] == [128, 64, 32]
-    assert t["actor"]["distribution_cfg"]["init_std"] == 1.0
+    assert t["actor"]["distribution_cfg"]["init_std"] == 0.5
     # The dict is a copy: editing it does not touch the config.
     d["init_state"]["pos"][2] = 5.0
     d["init_state"]["default_joint_angles"]["LF_HFE"] = 5.0

@@ -101,6 +101,7 @@ def test_captured_update_with_rsl_rl_ppo_is_one_line(tmp_path):
                                       "--set", "algorithm.class_name=PPO", "--set", "algorithm.capture_update=True",
                                       check=False))
     assert "algorithm.capture_update=True needs algorithm.class_name" in line and "SyncFreePPO" in line
+    assert "capture_update=False" in line  # the fix
     assert not any(tmp_path.iterdir())
 
 

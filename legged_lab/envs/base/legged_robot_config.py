@@ -229,8 +229,8 @@ class LeggedRobotCfgPPO(BaseConfig):
         # "PPO" selects rsl-rl's own).
         class_name = SYNC_FREE_PPO
         # SyncFreePPO on CUDA: run each mini-batch step as one CUDA graph replay. Matches the eager
-        # update on a GPU (tests/test_graph_step.py); CubeBot trains with it (update 0.33 -> 0.07 s per
-        # iteration); off here until an ANYmal training has been compared with it.
+        # update on a GPU (tests/test_graph_step.py); anymal_flat and cubebot train with it (docs/results.md);
+        # off here for tasks not yet trained with it.
         capture_update = False
         value_loss_coef = 1.0
         use_clipped_value_loss = True
@@ -255,7 +255,8 @@ def train_cfg_to_rsl_rl(train_cfg: LeggedRobotCfgPPO) -> dict:
         algorithm.pop("capture_update", None)  # only SyncFreePPO takes it; rsl-rl's PPO rejects unknown keys
     elif not str(algorithm["class_name"]).endswith("SyncFreePPO"):
         raise ConfigError(f"algorithm.capture_update=True needs algorithm.class_name={SYNC_FREE_PPO} "
-                          f"(the default), not {algorithm['class_name']!r}: set one or the other")
+                          f"(the default), not {algorithm['class_name']!r}: add --set algorithm.capture_update=False "
+                          "to train with it")
     out = {
         "num_steps_per_env": runner["num_steps_per_env"],
         "save_interval": runner["save_interval"],
