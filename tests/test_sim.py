@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from legged_lab.sim.simulator import Simulator, contact_capacity
-from conftest import DEFAULT_POSE, T
+from conftest import DEFAULT_POSE, T, anymal_cfg
 
 TOTAL_MASS = 52.13485  # URDF: base 26.37317 + 4 x (2.781 + 3.071 + 0.33842 + 0.25)
 
@@ -276,3 +276,29 @@ def test_physics_profile_on_gpu_accounts_for_the_solver():
     assert result["stages_us_per_step"]["solver"] > 0 and result["launches_per_step"] > 20
     assert 1 <= result["solver_iterations"]["max"] <= 3
     assert result["constraint_rows"]["max"] <= result["constraint_rows"]["njmax"]
+
+
+def test_contact_forces_of_the_last_substep_alone_equal_those_computed_every_substep(monkeypatch):
+    """The simulator runs rne_postconstraint (contact forces) in a control step's last substep only; the
+    forces and the motion must be those of running it in every substep."""
+    from legged_lab.envs.base.legged_robot import LeggedRobot
+    from legged_lab.sim import simulator
+
+    envs = [LeggedRobot(anymal_cfg(2), device="cpu") for _ in range(2)]
+    actions = 0.5 * torch.sin(torch.arange(2 * 12, dtype=torch.float32)).reshape(2, 12)
+    last_only, every = [], []
+    for env, record in zip(envs, (last_only, every)):
+        if record is every:
+            step = simulator.mjw.step
+
+            def step_with_forces(m, d, _step=step):
+                m.opt.run_rne_postconstraint = True
+                _step(m, d)
+            monkeypatch.setattr(simulator.mjw, "step", step_with_forces)
+        for _ in range(30):  # falls to the ground from 0.6 m, then pushes with changing targets
+            env.step(actions * (1 + len(record) % 3))
+            record.append((env.contact_forces.clone(), env.sim.qpos.clone()))
+    assert float(torch.stack([f for f, _ in last_only]).abs().max()) > 100.0  # the feet do carry load
+    for (forces, qpos), (forces_ref, qpos_ref) in zip(last_only, every):
+        torch.testing.assert_close(forces, forces_ref, rtol=1e-5, atol=1e-4)
+        torch.testing.assert_close(qpos, qpos_ref, rtol=0, atol=0)

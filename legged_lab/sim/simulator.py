@@ -214,7 +214,7 @@ class Simulator:
         return self.cfrc_ext[..., 3:6]
 
     def _control_step(self) -> None:
-        for _ in range(self.decimation):
+        for substep in range(self.decimation):
             wp.launch(
                 _joint_torque_kernel,
                 dim=(self.num_worlds, self.nu),
@@ -223,7 +223,11 @@ class Simulator:
                         self._last_qvel],
                 outputs=[self.d.ctrl, self._torques],
             )
+            # Contact forces (cfrc_ext) are read after the control step only: compute them in its last
+            # substep alone (rne_postconstraint, ~4 % of a physics step), not in every one.
+            self.m.opt.run_rne_postconstraint = substep == self.decimation - 1
             mjw.step(self.m, self.d)
+        self.m.opt.run_rne_postconstraint = True  # forward() and other callers get contact forces
 
     def _masked_reset(self) -> None:
         mjw.reset_data(self.m, self.d, reset=self._reset_mask)
