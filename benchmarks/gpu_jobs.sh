@@ -54,17 +54,13 @@ case "$1" in
     bset() { [ -n "${BENCH_SET:-}$*" ] && echo --set ${BENCH_SET:-} "$@"; }
     python scripts/benchmark.py --task anymal_flat cubebot --num_envs ${2:-1024 4096 16384} --profile \
       $(bset) --out "$OUT/bench" 2>&1 | quiet > "$OUT/bench.log"; tail -9 "$OUT/bench.log"
-    # Solver A/B at 4096 worlds, ANYmal: every stage (the physics ceiling and what training gains from it),
-    # then tolerances on the ceiling alone. (Pyramidal cones are left out: a standing ANYmal's feet splay
-    # with them, see legged_robot_config.)
-    for ab in "sim.iterations=4 sim.ls_iterations=8" "sim.iterations=2 sim.ls_iterations=6"; do
-      timeout 150 python scripts/benchmark.py --task anymal_flat --num_envs 4096 $(bset $ab) \
-        --out "$OUT/bench" 2>&1 | quiet | tail -3
-    done | tee "$OUT/bench_ab.log" | grep -E "^anymal|overrides"
-    for ab in "sim.tolerance=1e-6" "sim.tolerance=1e-4"; do
-      timeout 100 python scripts/benchmark.py --task anymal_flat --num_envs 4096 --stages physics $(bset $ab) \
-        --out "$OUT/bench" 2>&1 | quiet | tail -3
-    done | tee -a "$OUT/bench_ab.log" | grep -E "^anymal|overrides"
+    # Solver A/B at 4096 worlds, every stage: MuJoCo's 10 / 20 Newton iterations (the default before
+    # session 7) and 2 / 6, against the committed 4 / 8 above. (Pyramidal cones are left out: a standing
+    # ANYmal's feet splay with them, see legged_robot_config.)
+    for ab in "sim.iterations=10 sim.ls_iterations=20" "sim.iterations=2 sim.ls_iterations=6"; do
+      timeout 150 python scripts/benchmark.py --task anymal_flat cubebot --num_envs 4096 $(bset $ab) \
+        --out "$OUT/bench" 2>&1 | quiet | tail -4
+    done | tee "$OUT/bench_ab.log" | grep -E "^anymal|^cubebot|overrides"
     tar czf "$OUT/bench.tgz" -C "$OUT" bench && rm -rf "$OUT/bench" ;;
   profile)
     # Every kernel of mjw.step by GPU time (benchmarks/profile_physics.py) at ${2:-4096} worlds: both tasks as
