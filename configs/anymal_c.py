@@ -71,7 +71,8 @@ class AnymalCFlatCfgPPO(LeggedRobotCfgPPO):
         class distribution_cfg(LeggedRobotCfgPPO.actor.distribution_cfg):
             # legged_gym's 1.0 left 1 in 3 seeds unable to stand: with PD torques applied at once (no actuator
             # network) nearly every step's reward is clipped to 0 at that noise (benchmarks/reward_signal.py).
-            # 0.5: five of five seeds reach tracking 0.87-0.90 in 300 iterations (docs/results.md "Seeds").
+            # 0.5: ten runs of ten (five seeds, two solver settings) reach tracking 0.86-0.90 in 300 iterations
+            # (docs/results.md "Seeds").
             init_std = 0.5
 
     class critic(LeggedRobotCfgPPO.critic):
