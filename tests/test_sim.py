@@ -302,3 +302,37 @@ def test_contact_forces_of_the_last_substep_alone_equal_those_computed_every_sub
     for (forces, qpos), (forces_ref, qpos_ref) in zip(last_only, every):
         torch.testing.assert_close(forces, forces_ref, rtol=1e-5, atol=1e-4)
         torch.testing.assert_close(qpos, qpos_ref, rtol=0, atol=0)
+
+
+def test_euler_matches_implicitfast_for_a_motor_driven_robot():
+    """sim.integrator: with plain motors and no joint damping the two integrators' velocity updates agree
+    (implicitfast's velocity derivatives are zero), and euler then skips MuJoCo's implicit damping (no dof is
+    damped) as MuJoCo itself does, so MuJoCo Warp does not factor the mass matrix a second time."""
+    import mujoco
+
+    from legged_lab.envs.base.legged_robot import LeggedRobot
+
+    eulerdamp = int(mujoco.mjtDisableBit.mjDSBL_EULERDAMP)
+    implicitfast, euler = (LeggedRobot(anymal_cfg(2, sim__integrator=name), device="cpu")
+                           for name in ("implicitfast", "euler"))
+    assert implicitfast.mj_model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    assert euler.mj_model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
+    assert euler.mj_model.opt.disableflags & eulerdamp and not implicitfast.mj_model.opt.disableflags & eulerdamp
+    actions = 0.3 * torch.sin(torch.arange(2 * 12, dtype=torch.float32)).reshape(2, 12)
+    for k in range(50):  # 1 s: the drop from 0.6 m onto the feet, then alternating joint targets
+        for env in (implicitfast, euler):
+            env.step(actions * (k % 2))
+        torch.testing.assert_close(euler.sim.qpos, implicitfast.sim.qpos, rtol=0, atol=1e-4)
+    assert float(euler.root_pos[:, 2].min()) > 0.4  # standing, not a trivially equal fall
+    # A damped joint keeps Euler's implicit damping.
+    damped = LeggedRobot(anymal_cfg(1, sim__integrator="euler", asset__joint_damping=1.0), device="cpu")
+    assert not damped.mj_model.opt.disableflags & eulerdamp
+
+
+def test_unknown_solver_option_is_one_clear_error():
+    from legged_lab.envs.base.legged_robot import LeggedRobot
+    from legged_lab.utils.config import ConfigError
+
+    for key, value in (("integrator", "rk5"), ("cone", "pyramid")):
+        with pytest.raises(ConfigError, match=rf"unknown sim.{key} '{value}'; use one of \["):
+            LeggedRobot(anymal_cfg(1, **{f"sim__{key}": value}), device="cpu")

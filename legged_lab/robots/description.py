@@ -17,6 +17,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from legged_lab.utils.config import ConfigError
+
 ROOT_DIR = Path(__file__).resolve().parents[2]
 RESOURCES_DIR = ROOT_DIR / "resources" / "robots"
 
@@ -103,6 +105,16 @@ def _urdf_to_spec(urdf: str, source: str) -> mujoco.MjSpec:
         raise RobotDescriptionError(f"MuJoCo cannot import the URDF from {source}: {exc}") from exc
 
 
+CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
+INTEGRATORS = {"implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST, "euler": mujoco.mjtIntegrator.mjINT_EULER}
+
+
+def _option(key: str, value: str, choices: dict):
+    if value not in choices:
+        raise ConfigError(f"unknown sim.{key} {value!r}; use one of {list(choices)}")
+    return choices[value]
+
+
 def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -> RobotModel:
     """Build the compiled MuJoCo model of one world: robot, floor, motors, camera, options."""
     urdf = expand_to_urdf(asset_cfg.file, getattr(asset_cfg, "xacro_args", None))
@@ -154,9 +166,9 @@ def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -
     opt.ls_iterations = sim_cfg.ls_iterations
     opt.tolerance = sim_cfg.tolerance
     opt.ls_tolerance = sim_cfg.ls_tolerance
-    opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL if sim_cfg.cone == "pyramidal" else mujoco.mjtCone.mjCONE_ELLIPTIC
+    opt.cone = _option("cone", sim_cfg.cone, CONES)
     opt.impratio = sim_cfg.impratio
-    opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    opt.integrator = _option("integrator", sim_cfg.integrator, INTEGRATORS)
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 720
 
@@ -164,6 +176,10 @@ def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -
         model = spec.compile()
     except Exception as exc:
         raise RobotDescriptionError(f"MuJoCo cannot compile the model of {source}: {exc}") from exc
+    if model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER and not (model.dof_damping > 0).any():
+        # MuJoCo's Euler skips its implicit damping when no dof is damped; MuJoCo Warp does not check and
+        # would factor the mass matrix a second time every step for nothing.
+        model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_EULERDAMP)
     joints = JointInfo(
         names=joint_names,
         lower=np.array(lower, dtype=np.float64),

@@ -171,8 +171,13 @@ class LeggedRobotCfg(BaseConfig):
         ls_tolerance = 0.01
         # Elliptic cones with impratio 10 keep standing feet from creeping (MuJoCo's soft contacts
         # let pyramidal/impratio-1 friction slip slowly: a standing ANYmal splayed 0.35 rad in 4 s).
-        cone = "elliptic"
+        cone = "elliptic"  # or "pyramidal"
         impratio = 10.0
+        # "implicitfast" (MuJoCo's recommendation) or "euler". Without joint damping or velocity-dependent
+        # actuators (plain motors, as here) their velocity updates agree, but implicitfast still computes the
+        # velocity derivatives and factors the mass matrix again, and treats a free body's gyroscopic term
+        # implicitly (MuJoCo Warp); euler skips that work (docs/performance.md, "Next").
+        integrator = "implicitfast"
         nconmax = 0  # contacts per world; 0 = sized from the model
         njmax = 0  # constraint rows per world; 0 = sized from the model
         use_cuda_graph = True
