@@ -329,10 +329,10 @@ def test_euler_matches_implicitfast_for_a_motor_driven_robot():
     assert not damped.mj_model.opt.disableflags & eulerdamp
 
 
-def test_unknown_solver_option_is_one_clear_error():
+def test_unknown_simulator_option_is_one_clear_error():
     from legged_lab.envs.base.legged_robot import LeggedRobot
     from legged_lab.utils.config import ConfigError
 
-    for key, value in (("integrator", "rk5"), ("cone", "pyramid")):
-        with pytest.raises(ConfigError, match=rf"unknown sim.{key} '{value}'; use one of \["):
-            LeggedRobot(anymal_cfg(1, **{f"sim__{key}": value}), device="cpu")
+    for key, value in (("sim.integrator", "rk5"), ("sim.cone", "pyramid"), ("control.control_type", "Q")):
+        with pytest.raises(ConfigError, match=rf"unknown {key} '{value}'; use one of \["):
+            LeggedRobot(anymal_cfg(1, **{key.replace(".", "__"): value}), device="cpu")

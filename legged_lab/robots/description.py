@@ -17,7 +17,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from legged_lab.utils.config import ConfigError
+from legged_lab.utils.config import choice
 
 ROOT_DIR = Path(__file__).resolve().parents[2]
 RESOURCES_DIR = ROOT_DIR / "resources" / "robots"
@@ -109,12 +109,6 @@ CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone
 INTEGRATORS = {"implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST, "euler": mujoco.mjtIntegrator.mjINT_EULER}
 
 
-def _option(key: str, value: str, choices: dict):
-    if value not in choices:
-        raise ConfigError(f"unknown sim.{key} {value!r}; use one of {list(choices)}")
-    return choices[value]
-
-
 def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -> RobotModel:
     """Build the compiled MuJoCo model of one world: robot, floor, motors, camera, options."""
     urdf = expand_to_urdf(asset_cfg.file, getattr(asset_cfg, "xacro_args", None))
@@ -166,9 +160,9 @@ def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -
     opt.ls_iterations = sim_cfg.ls_iterations
     opt.tolerance = sim_cfg.tolerance
     opt.ls_tolerance = sim_cfg.ls_tolerance
-    opt.cone = _option("cone", sim_cfg.cone, CONES)
+    opt.cone = choice("sim.cone", sim_cfg.cone, CONES)
     opt.impratio = sim_cfg.impratio
-    opt.integrator = _option("integrator", sim_cfg.integrator, INTEGRATORS)
+    opt.integrator = choice("sim.integrator", sim_cfg.integrator, INTEGRATORS)
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 720
 

@@ -46,6 +46,8 @@ _init_warp_quietly()
 
 import mujoco_warp as mjw  # noqa: E402
 
+from legged_lab.utils.config import choice  # noqa: E402
+
 CONTROL_TYPES = {"P": 0, "V": 1, "T": 2}
 
 # Overflows that mean lost contacts or constraints (the solver's iteration cap is not one of them).
@@ -138,12 +140,10 @@ class Simulator:
         self_collisions: bool = False,
         use_cuda_graph: bool = True,
     ) -> None:
-        if control_type not in CONTROL_TYPES:
-            raise ValueError(f"unknown control type '{control_type}'; use one of {list(CONTROL_TYPES)}")
         self.mj_model = model
         self.num_worlds = num_worlds
         self.decimation = decimation
-        self.control_type = CONTROL_TYPES[control_type]
+        self.control_type = choice("control.control_type", control_type, CONTROL_TYPES)
         self.wp_device = wp.get_device(device)
         self.device = torch.device(str(device) if device != "cuda" else "cuda:0")
         self.nu = model.nu

@@ -172,6 +172,13 @@ def set_by_path(root: Any, path: str, value: Any) -> None:
                 _raise_unknown(root, path)
 
 
+def choice(key: str, value: Any, choices: dict) -> Any:
+    """choices[value] for the config field ``key``; a ConfigError naming the valid values otherwise."""
+    if value not in choices:
+        raise ConfigError(f"unknown {key} {value!r}; use one of {list(choices)}")
+    return choices[value]
+
+
 def _raise_unknown(root: Any, path: str) -> None:
     candidates = all_paths(root)
     near = difflib.get_close_matches(path, candidates, n=3, cutoff=0.5)
