@@ -58,6 +58,9 @@ class AnymalCFlatCfg(LeggedRobotCfg):
         # unchanged (tracking 0.86-0.90 over five seeds either way; H200, docs/results.md "Seeds").
         iterations = 4
         ls_iterations = 8
+        # Same motion as implicitfast for a motor-driven robot (tests/test_sim.py), less work: training 611 k ->
+        # 626 k env steps/s at 4096 worlds, tracking 0.87-0.89 over three seeds (H100, docs/results.md "Session 8").
+        integrator = "euler"
 
 
 class AnymalCFlatCfgPPO(LeggedRobotCfgPPO):

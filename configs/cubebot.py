@@ -86,6 +86,9 @@ class CubeBotCfg(LeggedRobotCfg):
         # 4096 worlds and the corner held (0.516, 0.520 m over two seeds vs 0.500 m at 10/20; H200, docs/results.md).
         iterations = 4
         ls_iterations = 8
+        # Same motion as implicitfast with the wheels spinning (tests/test_cubebot.py), less work: training
+        # 1.03 -> 1.05 M env steps/s at 4096 worlds, the corner held as well over three seeds (H100, docs/results.md).
+        integrator = "euler"
 
 
 class CubeBotCfgPPO(LeggedRobotCfgPPO):

@@ -193,6 +193,32 @@ def test_wheel_spin_up_turns_body_the_other_way(floating_env):
     assert float(env.root_lin_vel_w.abs().max()) < 1e-3
 
 
+def test_euler_matches_implicitfast_with_spinning_wheels():
+    """cubebot integrates with euler: MuJoCo Warp's implicitfast treats the free body's gyroscopic term
+    implicitly, which matters most for a tumbling body carrying fast wheels. Three wheels spun up to 200 rad/s
+    in zero gravity tumble the cube at ~14 rad/s; both integrators must give the same motion and keep the
+    total angular momentum (zero at the start) at zero."""
+    envs = []
+    for integrator in ("implicitfast", "euler"):
+        torch.manual_seed(0)
+        envs.append(CubeBot(_cubebot_cfg(1, gravity=[0.0, 0.0, 0.0], integrator=integrator), device="cpu"))
+        _place(envs[-1], 1.0)
+    implicitfast, euler = envs
+    assert implicitfast.mj_model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    assert euler.mj_model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
+    action = torch.zeros(1, euler.num_actions)
+    action[:, [_wheel(euler, "px"), _wheel(euler, "py"), _wheel(euler, "pz")]] = torch.tensor([1.0, -0.7, 0.5])
+    for _ in range(int(round(0.4 / euler.dt))):
+        for env in envs:
+            env.step(action)
+        torch.testing.assert_close(euler.sim.qpos, implicitfast.sim.qpos, rtol=0, atol=1e-4)
+    assert float(euler.dof_vel.abs().max()) > 150.0 and float(euler.root_ang_vel_b.norm()) > 5.0  # it did tumble
+    for env in envs:
+        mjd = env.sim.get_mjdata(0)
+        mujoco.mj_subtreeVel(env.mj_model, mjd)
+        assert np.abs(mjd.subtree_angmom[1]).max() < 1e-4 * I_SPIN * float(env.dof_vel.abs().max())
+
+
 # ------------------------------------------------------------------------------------------------
 # 3. velocity control
 def test_velocity_control_tracks_speed_within_torque_limit(floating_env):

@@ -176,7 +176,8 @@ class LeggedRobotCfg(BaseConfig):
         # "implicitfast" (MuJoCo's recommendation) or "euler". Without joint damping or velocity-dependent
         # actuators (plain motors, as here) their velocity updates agree, but implicitfast still computes the
         # velocity derivatives and factors the mass matrix again, and treats a free body's gyroscopic term
-        # implicitly (MuJoCo Warp); euler skips that work (docs/performance.md, "Next").
+        # implicitly (MuJoCo Warp); euler skips that work: 2-3 % faster physics (anymal_flat and cubebot use it;
+        # docs/performance.md, session 8).
         integrator = "implicitfast"
         nconmax = 0  # contacts per world; 0 = sized from the model
         njmax = 0  # constraint rows per world; 0 = sized from the model
