@@ -55,9 +55,10 @@ case "$1" in
     python scripts/benchmark.py --task anymal_flat cubebot --num_envs ${2:-1024 4096 16384} --profile \
       $(bset) --out "$OUT/bench" 2>&1 | quiet > "$OUT/bench.log"; tail -9 "$OUT/bench.log"
     # Solver A/B at 4096 worlds, every stage: MuJoCo's 10 / 20 Newton iterations (the default before
-    # session 7), 2 / 6, and the Euler integrator, against the committed settings above. (Pyramidal cones
-    # are left out: a standing ANYmal's feet splay with them, see legged_robot_config.)
-    for ab in "sim.iterations=10 sim.ls_iterations=20" "sim.iterations=2 sim.ls_iterations=6" "sim.integrator=euler"; do
+    # session 7), 2 / 6, and the implicitfast integrator (the default before session 8), against the
+    # committed settings above. (Pyramidal cones are left out: a standing ANYmal's feet splay with them,
+    # see legged_robot_config.)
+    for ab in "sim.iterations=10 sim.ls_iterations=20" "sim.iterations=2 sim.ls_iterations=6" "sim.integrator=implicitfast"; do
       timeout 150 python scripts/benchmark.py --task anymal_flat cubebot --num_envs 4096 $(bset $ab) \
         --out "$OUT/bench" 2>&1 | quiet | tail -4
     done | tee "$OUT/bench_ab.log" | grep -E "^anymal|^cubebot|overrides"
