@@ -13,7 +13,8 @@ steps/s against num_envs.
 
 ``--profile`` adds where an env step's time goes (CUDA kernel time of physics vs torch ops, against
 the step's wall time: a wall time well above the kernel time means the host's launches are the
-bottleneck), and the same split for one PPO update (``upd ms`` wall, ``upd krn ms`` torch kernels).
+bottleneck), and the same split for one PPO update (``upd ms`` wall, ``upd krn ms`` torch kernels),
+measured on fresh envs after all timed runs, so that the profiler cannot slow the timings.
 ``--set`` applies config overrides (e.g. ``sim.iterations=4``) and ``--stages physics``
 measures only (1), for quick A/B runs of simulator settings.
 """
@@ -107,17 +108,40 @@ def kernel_time_split(fn, steps: int, prefix: str = "") -> dict:
             f"{prefix}torch_kernels": launches / steps, f"{prefix}profiled_wall_ms": wall_s / steps * 1e3}
 
 
-def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations: int,
-                  overrides: list[str] = (), stages: tuple[str, ...] = STAGES, profile: bool = False) -> dict:
+def _make_env(task: str, num_envs: int, device: str, overrides: list[str]):
     env_cfg, train_cfg = registry.get_cfgs(task)
     apply_overrides(env_cfg, train_cfg, list(overrides))
     env_cfg.env.num_envs = num_envs
+    env, _ = registry.make_env(task, SimpleNamespace(device=device, seed=None, headless=True), env_cfg=env_cfg)
+    return env, train_cfg
+
+
+def _random_step(env, diverged: torch.Tensor):
+    actions = torch.empty(env.num_envs, env.num_actions, device=env.device)
+
+    def random_step():
+        env.step(actions.uniform_(-1.0, 1.0))
+        diverged.add_(env.diverged.sum())
+    return random_step
+
+
+def _release(device: str) -> None:
+    """Free a finished run's env now (its closures form cycles): freed later, its memory would read as a
+    negative memory per world in the next run."""
+    gc.collect()
+    if device.startswith("cuda"):
+        wp.synchronize_device(device)
+        torch.cuda.empty_cache()
+
+
+def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations: int,
+                  overrides: list[str] = (), stages: tuple[str, ...] = STAGES) -> dict:
     dev = torch.device(device)
     cuda = dev.type == "cuda"
     warp_before = wp.get_mempool_used_mem_current(device) if cuda else 0
     torch_before = torch.cuda.memory_allocated(dev) if cuda else 0
     t0 = time.perf_counter()
-    env, _ = registry.make_env(task, SimpleNamespace(device=device, seed=None, headless=True), env_cfg=env_cfg)
+    env, train_cfg = _make_env(task, num_envs, device, overrides)
     setup_s = time.perf_counter() - t0
     _sync(dev)
 
@@ -131,13 +155,8 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
     if stages == ("physics",):
         return result
     env.reset()
-    actions = torch.empty(env.num_envs, env.num_actions, device=dev)
     diverged = torch.zeros((), device=dev)
-
-    def random_step():
-        env.step(actions.uniform_(-1.0, 1.0))
-        diverged.add_(env.diverged.sum())
-
+    random_step = _random_step(env, diverged)
     random_step()  # also captures the step graph
     _sync(dev)
     # Bytes the env holds: warp's pool (Model, Data, graphs) plus torch's allocations (env buffers).
@@ -148,11 +167,6 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
         "env_steps_per_s": env.num_envs / env_step_s, "env_to_ceiling": env.num_envs / env_step_s / (physics / decimation),
         "env_step_ms": env_step_s * 1e3, "env_memory_bytes_per_world": env_bytes / num_envs,
     })
-    if profile:
-        try:
-            result.update(kernel_time_split(random_step, min(steps, 50)))
-        except RuntimeError as exc:  # e.g. no profiling rights on the GPU (CUPTI)
-            print(f"profile skipped: {exc}")
     if "rollout" in stages or "train" in stages:
         runner, _, _ = registry.make_alg_runner(env, task, None, train_cfg=train_cfg, write_logs=False)
         obs = env.get_observations()
@@ -180,12 +194,28 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
             # The rest of an iteration after collecting its steps: PPO's update (and the storage work).
             "learn_s_estimate": max(iteration_s - collection_s, 0.0),
         })
-        if profile:  # the PPO update alone, on the last rollout's data (the policy it changes is discarded)
-            try:
-                result.update(kernel_time_split(runner.alg.update, 2, prefix="update_"))
-            except RuntimeError as exc:
-                print(f"update profile skipped: {exc}")
     result.update({"diverged_world_steps": float(diverged), "overflowed_worlds": int(env.sim.overflowed_worlds())})
+    return result
+
+
+def profile_one(task: str, num_envs: int, device: str, steps: int, overrides: list[str] = (),
+                update: bool = True) -> dict:
+    """Kernel-time split of an env step and of one PPO update, on an env of its own. main() runs these
+    after every timed run: in session 8 the timings that followed a profile in the same process read
+    1-3 % low (docs/performance.md)."""
+    env, train_cfg = _make_env(task, num_envs, device, overrides)
+    env.reset()
+    random_step = _random_step(env, torch.zeros((), device=env.device))
+    random_step()
+    result = {}
+    try:
+        result.update(kernel_time_split(random_step, min(steps, 50)))
+        if update:  # the PPO update alone, on one rollout's data (the policy it changes is discarded)
+            runner, _, _ = registry.make_alg_runner(env, task, None, train_cfg=train_cfg, write_logs=False)
+            runner.learn(1)
+            result.update(kernel_time_split(runner.alg.update, 2, prefix="update_"))
+    except RuntimeError as exc:  # e.g. no profiling rights on the GPU (CUPTI)
+        print(f"profile skipped: {exc}")
     return result
 
 
@@ -228,18 +258,19 @@ def main() -> None:
     stages = tuple(s for s in STAGES if s in args.stages)
     device = args.device or registry.default_device()
     card = torch.cuda.get_device_name(torch.device(device)) if device.startswith("cuda") else platform.processor() or "cpu"
+    runs = [(task, n) for task in args.task for n in args.num_envs]
     results = []
-    for task in args.task:
-        for n in args.num_envs:
-            print(f"benchmarking {task} with {n} envs on {card} ...", flush=True)
-            results.append(benchmark_one(task, n, device, args.steps, args.iterations, args.set, stages, args.profile))
-            print("result " + json.dumps(results[-1]), flush=True)  # kept even if a later run is cut off
-            if device.startswith("cuda"):
-                # Free the finished run's env now (its closures form cycles): freed later, its memory
-                # would read as a negative memory per world in the next run.
-                gc.collect()
-                wp.synchronize_device(device)
-                torch.cuda.empty_cache()
+    for task, n in runs:
+        print(f"benchmarking {task} with {n} envs on {card} ...", flush=True)
+        results.append(benchmark_one(task, n, device, args.steps, args.iterations, args.set, stages))
+        print("result " + json.dumps(results[-1]), flush=True)  # kept even if a later run is cut off
+        _release(device)
+    if args.profile and stages != ("physics",):
+        for (task, n), result in zip(runs, results):
+            print(f"profiling {task} with {n} envs ...", flush=True)
+            result.update(profile_one(task, n, device, args.steps, args.set, update="train" in stages))
+            print("profile " + json.dumps(result), flush=True)
+            _release(device)
     columns = [  # (heading, key, format); a column shows when its stage ran
         ("physics/s", "physics_steps_per_s", "12.3g"), ("ceiling/s", "ceiling_env_steps_per_s", "12.3g"),
         ("env step/s", "env_steps_per_s", "12.3g"), ("ratio", "env_to_ceiling", "7.2f"),

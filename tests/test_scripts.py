@@ -253,6 +253,12 @@ def test_benchmark_prints_one_table_and_writes_json_and_plot(tmp_path):
         assert r["env_to_ceiling"] == pytest.approx(r["env_steps_per_s"] / r["ceiling_env_steps_per_s"])
         assert r["diverged_world_steps"] == 0 and r["overflowed_worlds"] == 0
         assert r["update_profiled_wall_ms"] > 0.0  # --profile timed one PPO update on its own
+        assert r["profiled_wall_ms"] > 0.0 and r["torch_kernels"] >= 0
+    # The profiles run after every timed run, so the profiler cannot slow a timing.
+    lines = out.stdout.splitlines()
+    timed = [i for i, line in enumerate(lines) if line.startswith("result ")]
+    profiled = [i for i, line in enumerate(lines) if line.startswith("profiling ")]
+    assert len(timed) == len(profiled) == 2 and max(timed) < min(profiled), out.stdout
 
 
 def test_plot_training_plots_and_summarizes_a_run_and_names_a_mistyped_tag(trained_run, tmp_path):
