@@ -37,6 +37,7 @@ import torch
 import warp as wp
 
 from legged_lab.tasks import registry
+from legged_lab.utils.cli import run_or_exit
 from legged_lab.utils.config import apply_overrides
 from legged_lab.utils.plots import pyplot
 
@@ -312,4 +313,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_or_exit(main)  # a bad task or --set key: one line, exit 2, nothing written

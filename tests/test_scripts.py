@@ -261,6 +261,17 @@ def test_benchmark_prints_one_table_and_writes_json_and_plot(tmp_path):
     assert len(timed) == len(profiled) == 2 and max(timed) < min(profiled), out.stdout
 
 
+def test_benchmark_bad_input_is_one_line_and_writes_nothing(tmp_path):
+    for args, message in ((["--task", "cubebot", "--set", "sim.integrator=rk4"], "unknown sim.integrator 'rk4'"),
+                          (["--task", "cubebot", "--set", "rewards.scales.corner_heigt=1"], "did you mean"),
+                          (["--task", "cubbot"], "unknown task 'cubbot'")):
+        result = run_script("benchmark.py", *args, "--num_envs", "4", "--steps", "2", "--device", "cpu",
+                            "--out", str(tmp_path), check=False)
+        assert result.returncode == 2 and message in result.stderr, result.stderr
+        assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
+    assert not list(tmp_path.iterdir())
+
+
 def test_plot_training_plots_and_summarizes_a_run_and_names_a_mistyped_tag(trained_run, tmp_path):
     png = tmp_path / "curves.png"
     out = run_script("plot_training.py", f"run={trained_run}", "-o", str(png), "--tags", "Train/mean_reward",
