@@ -19,8 +19,31 @@ import time
 from pathlib import Path
 
 from configs.cubebot import PENALTY_MULTIPLIERS
+from legged_lab.tasks import registry
+from legged_lab.utils.cli import run_or_exit
+from legged_lab.utils.config import apply_overrides
 
 SCRIPTS = Path(__file__).resolve().parent
+
+
+def _task(m: float) -> str:
+    return f"cubebot_penalty_{m:g}"
+
+
+def _check_overrides(overrides: list[str]) -> None:
+    """A mistyped --set fails here, in one line, before four trainings start."""
+    env_cfg, train_cfg = registry.get_cfgs(_task(PENALTY_MULTIPLIERS[0]))
+    apply_overrides(env_cfg, train_cfg, list(overrides))
+
+
+def _run(command: list[str], capture: bool = False) -> str:
+    """Run one train.py / evaluate.py; its failure ends the study in one line (the script's own error,
+    printed by it or repeated here, names the cause)."""
+    result = subprocess.run(command, capture_output=capture, text=True)
+    if result.returncode != 0:
+        cause = (result.stderr or "").strip().splitlines()[-1:] if capture else ["see its error above"]
+        raise SystemExit(f"error: {Path(command[1]).name} {command[2]} failed: {cause[0] if cause else 'no output'}")
+    return result.stdout
 
 
 def _train_side_by_side(commands: list[list[str]], log_dir: Path, every_s: float = 20.0) -> None:
@@ -64,12 +87,13 @@ def main() -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="config override for every training and evaluation (e.g. sim.iterations=4)")
     args = p.parse_args()
+    run_or_exit(lambda: _check_overrides(args.set))
     common = [f"--{k}={v}" for k, v in (("device", args.device), ("log_root", args.log_root)) if v]
     common += [arg for override in args.set for arg in ("--set", override)]
     if not args.skip_training:
         commands = []
         for m in PENALTY_MULTIPLIERS:
-            train = [sys.executable, str(SCRIPTS / "train.py"), f"--task=cubebot_penalty_{m:g}", "--headless", *common]
+            train = [sys.executable, str(SCRIPTS / "train.py"), f"--task={_task(m)}", "--headless", *common]
             train += [f"--max_iterations={args.max_iterations}"] if args.max_iterations else []
             train += [f"--num_envs={args.num_envs}"] if args.num_envs else []
             commands.append(train)
@@ -77,8 +101,8 @@ def main() -> None:
             _train_side_by_side(commands, Path(f"{args.output}_logs"))
         else:
             for c in commands:
-                subprocess.run(c, check=True)
-    evaluations = [[sys.executable, str(SCRIPTS / "evaluate.py"), f"--task=cubebot_penalty_{m:g}",
+                _run(c)
+    evaluations = [[sys.executable, str(SCRIPTS / "evaluate.py"), f"--task={_task(m)}",
                     f"--episodes={args.episodes}", *common] for m in PENALTY_MULTIPLIERS]
     if args.parallel:
         procs = [subprocess.Popen(c, stdout=subprocess.PIPE, text=True) for c in evaluations]
@@ -86,7 +110,7 @@ def main() -> None:
         if any(p.returncode != 0 for p in procs):
             raise SystemExit("error: an evaluation failed")
     else:
-        outputs = [subprocess.run(c, check=True, capture_output=True, text=True).stdout for c in evaluations]
+        outputs = [_run(c, capture=True) for c in evaluations]
     rows = []
     for m, output in zip(PENALTY_MULTIPLIERS, outputs):
         values = {}

@@ -261,6 +261,13 @@ def test_benchmark_prints_one_table_and_writes_json_and_plot(tmp_path):
     assert len(timed) == len(profiled) == 2 and max(timed) < min(profiled), out.stdout
 
 
+def test_cubebot_study_mistyped_key_is_one_line_before_any_training(tmp_path):
+    result = run_script("cubebot_study.py", "--set", "rewards.scales.corner_heigt=1", "--device", "cpu",
+                        "--log_root", str(tmp_path / "logs"), "--output", str(tmp_path / "study"), check=False)
+    assert result.returncode == 2 and "did you mean rewards.scales.corner_height" in result.stderr, result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1 and not list(tmp_path.iterdir())
+
+
 def test_benchmark_bad_input_is_one_line_and_writes_nothing(tmp_path):
     for args, message in ((["--task", "cubebot", "--set", "sim.integrator=rk4"], "unknown sim.integrator 'rk4'"),
                           (["--task", "cubebot", "--set", "rewards.scales.corner_heigt=1"], "did you mean"),
