@@ -104,9 +104,12 @@ case "$1" in
     # Trainings of one task one after another (so each speed is standalone, unlike side by side), each
     # argument NAME:KEY=VALUE[,KEY=VALUE] (NAME: for the defaults); cubebot runs are also evaluated over
     # 1000 episodes. Summary and curves of all runs, last checkpoints and logs in one tarball.
-    task=$2; exp=$([ "$task" = cubebot ] && echo cubebot || echo flat_anymal_c)
-    tags=$([ "$task" = cubebot ] && echo "Episode_Reward/corner_height Episode_Reward/wheel_speed Perf/total_fps" \
-      || echo "Episode_Reward/tracking_lin_vel Train/mean_episode_length Perf/total_fps")
+    task=$2; exp=$(python -c "from legged_lab.tasks import registry; print(registry.get_cfgs('$task')[1].runner.experiment_name)")
+    case $task in
+      cubebot*) tags="Episode_Reward/corner_height Episode_Reward/wheel_speed Perf/total_fps" ;;
+      anymal_rough) tags="Episode_Reward/tracking_lin_vel Episode/terrain_level Train/mean_episode_length Perf/total_fps" ;;
+      *) tags="Episode_Reward/tracking_lin_vel Train/mean_episode_length Perf/total_fps" ;;
+    esac
     nvidia-smi --query-gpu=name --format=csv,noheader; runs=""
     for spec in $3; do
       name=${spec%%:*}; sets=$(spec_flags "$spec")
