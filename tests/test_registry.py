@@ -151,3 +151,24 @@ def test_malformed_robot_file(tmp_path, make_anymal_cfg, name, text):
     with pytest.raises(RobotDescriptionError) as info:
         LeggedRobot(cfg, device="cpu")
     assert str(path) in str(info.value)
+
+
+def test_a_cpu_training_repeats_exactly_for_its_seed():
+    """The seed given to make_env decides a CPU training bit for bit (physics, resets, sampling, update);
+    another seed gives another policy. (GPU trainings are not bit-reproducible: README, honest notes.)"""
+    from types import SimpleNamespace
+
+    import torch
+
+    def trained_actor(seed: int) -> dict:
+        env_cfg, train_cfg = registry.get_cfgs("cubebot")
+        env_cfg.env.num_envs = 8
+        train_cfg.runner.num_steps_per_env = 8
+        env, _ = registry.make_env("cubebot", SimpleNamespace(device="cpu", seed=seed, headless=True), env_cfg=env_cfg)
+        runner, _, _ = registry.make_alg_runner(env, "cubebot", None, train_cfg=train_cfg, write_logs=False)
+        runner.learn(2)
+        return {k: v.clone() for k, v in runner.alg.actor.state_dict().items()}
+
+    first, again, other = trained_actor(5), trained_actor(5), trained_actor(6)
+    assert all(torch.equal(first[k], again[k]) for k in first)
+    assert any(not torch.equal(first[k], other[k]) for k in first)
