@@ -202,8 +202,8 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
 def profile_one(task: str, num_envs: int, device: str, steps: int, overrides: list[str] = (),
                 update: bool = True) -> dict:
     """Kernel-time split of an env step and of one PPO update, on an env of its own. main() runs these
-    after every timed run: in session 8 the timings that followed a profile in the same process read
-    1-3 % low (docs/performance.md)."""
+    after every timed run: in session 8, timings taken after a profile in the same process read 1-3 %
+    below standalone ones (docs/performance.md)."""
     env, train_cfg = _make_env(task, num_envs, device, overrides)
     env.reset()
     random_step = _random_step(env, torch.zeros((), device=env.device))
