@@ -24,7 +24,6 @@ import torch
 
 from legged_lab.tasks import registry
 from legged_lab.utils.cli import fail, run_or_exit
-from legged_lab.utils.config import apply_overrides
 
 # Warp names a kernel's CUDA function "<key>_<hash>_cuda_kernel_forward"; a kernel made by a factory
 # function has the key "<factory>__locals__kernel".
@@ -58,10 +57,8 @@ def profile_physics(task: str, num_envs: int, steps: int, overrides: list[str], 
     import warp as wp
     from torch.profiler import ProfilerActivity, profile
 
-    env_cfg, train_cfg = registry.get_cfgs(task)
-    apply_overrides(env_cfg, train_cfg, overrides)
-    env_cfg.env.num_envs = num_envs
-    env, _ = registry.make_env(task, SimpleNamespace(device="cuda", seed=1, headless=True), env_cfg=env_cfg)
+    env, _ = registry.make_env(task, SimpleNamespace(device="cuda", seed=1, headless=True, num_envs=num_envs,
+                                                     set=list(overrides)))
     env.reset()
     actions = torch.empty(env.num_envs, env.num_actions, device=env.device)
     for _ in range(warmup_steps):  # a training-like mix of states: some robots standing, some fallen

@@ -18,14 +18,11 @@ import torch
 
 from legged_lab.tasks import registry
 from legged_lab.utils.cli import run_or_exit
-from legged_lab.utils.config import apply_overrides
 
 
 def reward_signal(task: str, std: float, steps: int, num_envs: int, overrides: list[str], seed: int = 0) -> dict:
-    env_cfg, train_cfg = registry.get_cfgs(task)
-    apply_overrides(env_cfg, train_cfg, overrides)
-    env_cfg.env.num_envs = num_envs
-    env, _ = registry.make_env(task, SimpleNamespace(device="cpu", seed=seed, headless=True), env_cfg=env_cfg)
+    env, _ = registry.make_env(task, SimpleNamespace(device="cpu", seed=seed, headless=True, num_envs=num_envs,
+                                                     set=list(overrides)))
     generator = torch.Generator().manual_seed(seed)
     zero = 0
     term_sums = {name: 0.0 for name in env.step_rewards}

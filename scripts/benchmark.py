@@ -38,7 +38,6 @@ import warp as wp
 
 from legged_lab.tasks import registry
 from legged_lab.utils.cli import run_or_exit
-from legged_lab.utils.config import apply_overrides
 from legged_lab.utils.plots import pyplot
 
 RESULTS_DIR = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
@@ -109,12 +108,9 @@ def kernel_time_split(fn, steps: int, prefix: str = "") -> dict:
             f"{prefix}torch_kernels": launches / steps, f"{prefix}profiled_wall_ms": wall_s / steps * 1e3}
 
 
-def _make_env(task: str, num_envs: int, device: str, overrides: list[str]):
-    env_cfg, train_cfg = registry.get_cfgs(task)
-    apply_overrides(env_cfg, train_cfg, list(overrides))
-    env_cfg.env.num_envs = num_envs
-    env, _ = registry.make_env(task, SimpleNamespace(device=device, seed=None, headless=True), env_cfg=env_cfg)
-    return env, train_cfg
+def _run_args(num_envs: int, device: str, overrides: list[str]) -> SimpleNamespace:
+    """The command-line flags registry.make_env and make_alg_runner read: worlds, device, --set."""
+    return SimpleNamespace(device=device, seed=None, headless=True, num_envs=num_envs, set=list(overrides))
 
 
 def _random_step(env, diverged: torch.Tensor):
@@ -142,7 +138,8 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
     warp_before = wp.get_mempool_used_mem_current(device) if cuda else 0
     torch_before = torch.cuda.memory_allocated(dev) if cuda else 0
     t0 = time.perf_counter()
-    env, train_cfg = _make_env(task, num_envs, device, overrides)
+    args = _run_args(num_envs, device, overrides)
+    env, _ = registry.make_env(task, args)
     setup_s = time.perf_counter() - t0
     _sync(dev)
 
@@ -169,7 +166,7 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
         "env_step_ms": env_step_s * 1e3, "env_memory_bytes_per_world": env_bytes / num_envs,
     })
     if "rollout" in stages or "train" in stages:
-        runner, _, _ = registry.make_alg_runner(env, task, None, train_cfg=train_cfg, write_logs=False)
+        runner, train_cfg, _ = registry.make_alg_runner(env, task, args, write_logs=False)
         obs = env.get_observations()
         state = {"obs": obs}
 
@@ -204,7 +201,8 @@ def profile_one(task: str, num_envs: int, device: str, steps: int, overrides: li
     """Kernel-time split of an env step and of one PPO update, on an env of its own. main() runs these
     after every timed run: in session 8, timings taken after a profile in the same process read 1-3 %
     below standalone ones (docs/performance.md)."""
-    env, train_cfg = _make_env(task, num_envs, device, overrides)
+    args = _run_args(num_envs, device, overrides)
+    env, _ = registry.make_env(task, args)
     env.reset()
     random_step = _random_step(env, torch.zeros((), device=env.device))
     random_step()
@@ -212,7 +210,7 @@ def profile_one(task: str, num_envs: int, device: str, steps: int, overrides: li
     try:
         result.update(kernel_time_split(random_step, min(steps, 50)))
         if update:  # the PPO update alone, on one rollout's data (the policy it changes is discarded)
-            runner, _, _ = registry.make_alg_runner(env, task, None, train_cfg=train_cfg, write_logs=False)
+            runner, _, _ = registry.make_alg_runner(env, task, args, write_logs=False)
             runner.learn(1)
             result.update(kernel_time_split(runner.alg.update, 2, prefix="update_"))
     except RuntimeError as exc:  # e.g. no profiling rights on the GPU (CUPTI)
