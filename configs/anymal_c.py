@@ -108,7 +108,9 @@ class AnymalCRoughCfg(AnymalCFlatCfg):
         friction_range = [0.5, 1.25]
 
     class sim(LeggedRobotCfg.sim):
-        pass  # MuJoCo's 10/20 Newton iterations: the flat task's 4/8 is not yet trained on heightfields
+        # MuJoCo's 10/20 Newton iterations and implicitfast: the flat task's 4/8 and euler are not yet
+        # trained on heightfields.
+        pass
 
     class rewards(AnymalCFlatCfg.rewards):
         max_contact_force = 500.0
