@@ -8,6 +8,9 @@ they run does not matter.
 
 from __future__ import annotations
 
+import importlib.util
+from pathlib import Path
+
 import pytest
 import torch
 
@@ -25,6 +28,15 @@ def T(rows):
 
 def close(actual, expected, atol=1e-5):
     torch.testing.assert_close(actual, T(expected), atol=atol, rtol=1e-5)
+
+
+def load_benchmark(name: str):
+    """A script of benchmarks/ (not a package) as a module, to test its functions."""
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def make_deterministic(env_cfg) -> None:

@@ -10,7 +10,7 @@ import math
 
 import pytest
 import torch
-from conftest import DEFAULT_POSE, T, close
+from conftest import DEFAULT_POSE, T, close, load_benchmark
 
 DT = 0.02  # control.decimation 4 x sim.dt 0.005
 
@@ -335,13 +335,7 @@ def test_episode_sums_move_to_last_episode_on_reset(env):
 def test_reward_signal_shrinks_as_the_action_noise_grows():
     """benchmarks/reward_signal.py: noisier actions raise the joint-acceleration and action-rate penalties,
     so more of ANYmal's clipped rewards are exactly 0 (the analysis behind docs/results.md's "Seeds")."""
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "reward_signal.py"
-    spec = importlib.util.spec_from_file_location("reward_signal", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_benchmark("reward_signal")
     quiet, noisy = (module.reward_signal("anymal_flat", std, steps=50, num_envs=8, overrides=[]) for std in (0.0, 3.0))
     assert noisy["zero_share"] > quiet["zero_share"] + 0.3
     assert noisy["terms"]["dof_acc"] < 10 * quiet["terms"]["dof_acc"] < 0.0

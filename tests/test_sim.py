@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 import torch
 
 from legged_lab.sim.simulator import Simulator, contact_capacity
-from conftest import DEFAULT_POSE, T, anymal_cfg
+from conftest import DEFAULT_POSE, T, anymal_cfg, load_benchmark
 
 TOTAL_MASS = 52.13485  # URDF: base 26.37317 + 4 x (2.781 + 3.071 + 0.33842 + 0.25)
 
@@ -247,20 +245,10 @@ def test_standing_anymal_stays_put(clean_anymal):
     torch.testing.assert_close(env.dof_pos[:, [0, 3, 6, 9]], torch.zeros(4, 4), atol=0.05, rtol=0)  # HAA
 
 
-def _profile_physics_module():
-    import importlib.util
-
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "profile_physics.py"
-    spec = importlib.util.spec_from_file_location("profile_physics", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_physics_profile_names_warp_kernels_and_their_stage():
     """benchmarks/profile_physics.py: a warp CUDA symbol maps to its Python kernel (a factory's name for a
     closure) and that to MuJoCo Warp's module; torch's kernels are not taken for warp's."""
-    module = _profile_physics_module()
+    module = load_benchmark("profile_physics")
     assert module.kernel_name("_solve_init_dof__locals__kernel_3f2a9b1c_cuda_kernel_forward") == "_solve_init_dof"
     assert module.kernel_name("_joint_torque_kernel_0a1b2c3d_cuda_kernel_forward") == "_joint_torque_kernel"
     assert module.kernel_name("void at::native::vectorized_elementwise_kernel<4, at::native::FillFunctor<float>>") is None
@@ -271,7 +259,7 @@ def test_physics_profile_names_warp_kernels_and_their_stage():
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="the profiler sees warp's kernels on CUDA only")
 def test_physics_profile_on_gpu_accounts_for_the_solver():
-    module = _profile_physics_module()
+    module = load_benchmark("profile_physics")
     result = module.profile_physics("anymal_flat", num_envs=64, steps=5, overrides=["sim.iterations=3"], warmup_steps=5)
     assert result["stages_us_per_step"]["solver"] > 0 and result["launches_per_step"] > 20
     assert 1 <= result["solver_iterations"]["max"] <= 3
