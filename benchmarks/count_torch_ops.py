@@ -18,7 +18,6 @@ from torch.profiler import ProfilerActivity, profile, record_function
 
 from legged_lab.tasks import registry
 
-
 # The parts of an env step the ops are attributed to (innermost wins: resets also refresh observations' inputs).
 PHASES = ("_refresh_base_state", "_post_physics_step_callback", "check_termination", "compute_reward", "reset_idx",
           "compute_observations", "_update_logs")

@@ -39,11 +39,12 @@ def main() -> None:
     friction = env.friction_coeffs[:, 0]
     print(f"{trained.checkpoint}: {env.num_envs} worlds, {args.steps} steps")
     print("friction      worlds  fell")
-    for lo, hi in zip(BINS[:-1], BINS[1:]):
+    for lo, hi in zip(BINS[:-1], BINS[1:], strict=True):
         in_bin = (friction >= lo) & (friction < hi)
         share = f"{float(fell[in_bin].float().mean()):.0%}" if in_bin.any() else "-"
         print(f"[{lo:.2f}, {hi:.2f})  {int(in_bin.sum()):6d}  {share:>4}")
-    print(f"all worlds fell: {float(fell.float().mean()):.1%}; tracking_lin_vel term per step: {tracking / args.steps:.3f}")
+    print(f"all worlds fell: {float(fell.float().mean()):.1%}; "
+          f"tracking_lin_vel term per step: {tracking / args.steps:.3f}")
 
 
 if __name__ == "__main__":

@@ -2,11 +2,12 @@
 
     python benchmarks/reward_signal.py --task anymal_flat --std 0 0.3 0.5 1 3
 
-For each std, zero-mean Gaussian actions of that std (PPO's initial policy: actor.distribution_cfg.init_std
-around the default pose; legged_gym's 1.0, 0.5 for anymal_flat since session 7) drive the env for --steps control steps; it prints the share of steps whose reward is
-exactly 0 (with rewards.only_positive_rewards a negative total is clipped to 0: no signal at all) and
-the mean of every reward term per step. Penalties that outweigh the positive terms at the initial std
-mean the advantages are nearly noise and the entropy bonus alone moves the policy (docs/results.md).
+For each std, zero-mean Gaussian actions of that std (PPO's initial policy: actor.distribution_cfg.init_std;
+legged_gym's 1.0, anymal_flat's 0.5) around the default pose drive the env for --steps control steps; it
+prints the share of steps whose reward is exactly 0 (with rewards.only_positive_rewards a negative total
+is clipped to 0: no signal at all) and the mean of every reward term per step. Penalties that outweigh
+the positive terms at the initial std mean the advantages are nearly noise and the entropy bonus alone
+moves the policy.
 """
 
 from __future__ import annotations

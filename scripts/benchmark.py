@@ -162,7 +162,8 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
                  + torch.cuda.memory_allocated(dev) - torch_before) if cuda else 0
     env_step_s = _timed(random_step, steps, dev) / steps
     result.update({
-        "env_steps_per_s": env.num_envs / env_step_s, "env_to_ceiling": env.num_envs / env_step_s / (physics / decimation),
+        "env_steps_per_s": env.num_envs / env_step_s,
+        "env_to_ceiling": env.num_envs / env_step_s / (physics / decimation),
         "env_step_ms": env_step_s * 1e3, "env_memory_bytes_per_world": env_bytes / num_envs,
     })
     if "rollout" in stages or "train" in stages:
@@ -256,7 +257,10 @@ def main() -> None:
     args = p.parse_args()
     stages = tuple(s for s in STAGES if s in args.stages)
     device = args.device or registry.default_device()
-    card = torch.cuda.get_device_name(torch.device(device)) if device.startswith("cuda") else platform.processor() or "cpu"
+    if device.startswith("cuda"):
+        card = torch.cuda.get_device_name(torch.device(device))
+    else:
+        card = platform.processor() or "cpu"
     runs = [(task, n) for task in args.task for n in args.num_envs]
     results = []
     for task, n in runs:
@@ -265,7 +269,7 @@ def main() -> None:
         print("result " + json.dumps(results[-1]), flush=True)  # kept even if a later run is cut off
         _release(device)
     if args.profile and stages != ("physics",):
-        for (task, n), result in zip(runs, results):
+        for (task, n), result in zip(runs, results, strict=True):
             print(f"profiling {task} with {n} envs ...", flush=True)
             result.update(profile_one(task, n, device, args.steps, args.set, update="train" in stages))
             print("profile " + json.dumps(result), flush=True)
@@ -283,7 +287,8 @@ def main() -> None:
     lines = [f"{'task':<14}{'envs':>7}" + "".join(f"{h:>{f.split('.')[0]}}" for h, _, f in columns)]
     for r in results:
         cells = [r[k] / 2**20 if k == "env_memory_bytes_per_world" else r[k] for _, k, _ in columns]
-        lines.append(f"{r['task']:<14}{r['num_envs']:>7}" + "".join(f"{v:{f}}" for v, (_, _, f) in zip(cells, columns)))
+        row = "".join(f"{v:{f}}" for v, (_, _, f) in zip(cells, columns, strict=True))
+        lines.append(f"{r['task']:<14}{r['num_envs']:>7}" + row)
     if args.set:
         lines.append("overrides: " + " ".join(args.set))
     out = Path(args.out)

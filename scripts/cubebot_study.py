@@ -51,17 +51,17 @@ def _train_side_by_side(commands: list[list[str]], log_dir: Path, every_s: float
     log_dir.mkdir(parents=True, exist_ok=True)
     logs = [log_dir / f"penalty_{m:g}.log" for m in PENALTY_MULTIPLIERS]
     files = [log.open("w") for log in logs]
-    procs = [subprocess.Popen(c, stdout=f, stderr=subprocess.STDOUT) for c, f in zip(commands, files)]
+    procs = [subprocess.Popen(c, stdout=f, stderr=subprocess.STDOUT) for c, f in zip(commands, files, strict=True)]
     start = time.monotonic()
     while any(p.poll() is None for p in procs):
         time.sleep(0.5)
         if time.monotonic() - start >= every_s or all(p.poll() is not None for p in procs):
             start = time.monotonic()
             print("training: " + ", ".join(f"m={m:g} {_last_iteration(log)}" for m, log in
-                                            zip(PENALTY_MULTIPLIERS, logs)), flush=True)
+                                            zip(PENALTY_MULTIPLIERS, logs, strict=True)), flush=True)
     for f in files:
         f.close()
-    failed = [str(log) for p, log in zip(procs, logs) if p.returncode != 0]
+    failed = [str(log) for p, log in zip(procs, logs, strict=True) if p.returncode != 0]
     if failed:
         raise SystemExit(f"error: a training run failed; see {', '.join(failed)}")
 
@@ -112,7 +112,7 @@ def main() -> None:
     else:
         outputs = [_run(c, capture=True) for c in evaluations]
     rows = []
-    for m, output in zip(PENALTY_MULTIPLIERS, outputs):
+    for m, output in zip(PENALTY_MULTIPLIERS, outputs, strict=True):
         values = {}
         for line in output.splitlines():
             parts = line.split()

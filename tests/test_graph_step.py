@@ -5,10 +5,9 @@ import copy
 
 import pytest
 import torch
+from conftest import anymal_cfg
 
 from legged_lab.envs.base.legged_robot import LeggedRobot
-
-from conftest import anymal_cfg
 
 pytestmark = pytest.mark.skipif(not torch.cuda.is_available(), reason="CUDA graphs need a GPU")
 
@@ -63,7 +62,7 @@ def test_training_with_the_captured_step(tmp_path):
 def test_captured_ppo_update_matches_the_eager_one(obs_normalization):
     """algorithm.capture_update: each mini-batch step replayed as a CUDA graph gives the eager update,
     also in the second update, after the normalizer statistics (read by the graph) have changed."""
-    from test_ppo import _filled_pair, chain_params
+    from test_ppo import _filled_pair, same_params
 
     _, eager = _filled_pair(0.01, device="cuda", obs_normalization=obs_normalization)
     _, captured = _filled_pair(0.01, device="cuda", obs_normalization=obs_normalization)
@@ -78,7 +77,7 @@ def test_captured_ppo_update_matches_the_eager_one(obs_normalization):
         assert captured._update_graph is not None
         assert got == pytest.approx(expected, rel=1e-4, abs=1e-6)
         assert captured.learning_rate == pytest.approx(eager.learning_rate, rel=1e-5)
-        assert all(torch.allclose(a, b, rtol=1e-4, atol=1e-6) for a, b in zip(chain_params(eager), chain_params(captured)))
+        assert same_params(eager, captured, rtol=1e-4, atol=1e-6)
 
 
 def test_training_with_the_captured_update(tmp_path):

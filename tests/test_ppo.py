@@ -78,6 +78,12 @@ def chain_params(alg):
     return [*alg.actor.parameters(), *alg.critic.parameters()]
 
 
+def same_params(a, b, rtol: float, atol: float) -> bool:
+    """Every actor and critic parameter of two algorithms agrees within the tolerances."""
+    return all(torch.allclose(x, y, rtol=rtol, atol=atol)
+               for x, y in zip(chain_params(a), chain_params(b), strict=True))
+
+
 def _host_reads(fn, *args) -> int:
     """Reads of a tensor value by the host: .item() and bool() of a tensor, from Python or from an op's
     argument checks (torch.normal's std >= 0), not those inside a CPU kernel (fused Adam's scalars),
@@ -124,7 +130,7 @@ def test_normalizer_buffers_are_updated_in_place():
     assert "obs_normalizer._std" in expected
     for name, buf in ours.actor.named_buffers():
         assert torch.allclose(buf, expected[name], rtol=1e-5), name
-    assert all(torch.allclose(a, b, rtol=1e-4, atol=1e-6) for a, b in zip(chain_params(reference), chain_params(ours)))
+    assert same_params(reference, ours, rtol=1e-4, atol=1e-6)
 
 
 def test_update_resumes_from_a_changed_learning_rate():
@@ -139,7 +145,7 @@ def test_update_resumes_from_a_changed_learning_rate():
     torch.manual_seed(1)
     ours.update()
     assert ours.learning_rate == pytest.approx(reference.learning_rate, rel=1e-5)
-    assert all(torch.allclose(a, b, rtol=1e-4, atol=1e-6) for a, b in zip(chain_params(reference), chain_params(ours)))
+    assert same_params(reference, ours, rtol=1e-4, atol=1e-6)
 
 
 def test_optimizer_states_load_across_the_two_algorithms():
@@ -155,8 +161,9 @@ def test_optimizer_states_load_across_the_two_algorithms():
     ours.learning_rate = reference.learning_rate
     before = [p.detach().clone() for p in chain_params(ours)]
     ours.update()
-    assert any(not torch.equal(a, b) for a, b in zip(before, chain_params(ours)))
-    assert ours.optimizer.state[next(iter(ours.actor.parameters()))]["step"].item() == 3 * 12  # three updates of 12 mini-batches, one state
+    assert any(not torch.equal(a, b) for a, b in zip(before, chain_params(ours), strict=True))
+    # three updates of 12 mini-batches, one state
+    assert ours.optimizer.state[next(iter(ours.actor.parameters()))]["step"].item() == 3 * 12
 
 
 def _fake_cuda_graph(step, reset, device, warmup_steps=3):
@@ -192,7 +199,7 @@ def test_captured_update_matches_the_eager_one(monkeypatch, normalize_per_mini_b
         got = captured.update()
         assert got == pytest.approx(expected, rel=1e-5, abs=1e-7)
         assert captured.learning_rate == pytest.approx(eager.learning_rate, rel=1e-6)
-        assert all(torch.allclose(a, b, rtol=1e-5, atol=1e-7) for a, b in zip(chain_params(eager), chain_params(captured)))
+        assert same_params(eager, captured, rtol=1e-5, atol=1e-7)
         graphs.append(captured._update_graph)
     assert graphs[0] is graphs[1]  # captured once
     graph = graphs[1]

@@ -12,6 +12,7 @@ from legged_lab.tasks import registry
 from legged_lab.tasks.registry import TaskError, get_load_path
 from legged_lab.utils.config import ConfigError
 
+
 # ------------------------------------------------------------------------------------------------
 # names
 def test_unknown_task_lists_registered_tasks():

@@ -97,9 +97,9 @@ def test_mistyped_config_key_names_the_nearest(tmp_path):
 
 
 def test_captured_update_with_rsl_rl_ppo_is_one_line(tmp_path):
-    line = _one_error_line(run_script("train.py", "--task=cubebot", "--device=cpu", "--num_envs=4", f"--log_root={tmp_path}",
-                                      "--set", "algorithm.class_name=PPO", "--set", "algorithm.capture_update=True",
-                                      check=False))
+    line = _one_error_line(run_script("train.py", "--task=cubebot", "--device=cpu", "--num_envs=4",
+                                      f"--log_root={tmp_path}", "--set", "algorithm.class_name=PPO",
+                                      "--set", "algorithm.capture_update=True", check=False))
     assert "algorithm.capture_update=True needs algorithm.class_name" in line and "SyncFreePPO" in line
     assert "capture_update=False" in line  # the fix
     assert not any(tmp_path.iterdir())

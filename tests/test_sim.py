@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from conftest import DEFAULT_POSE, T, anymal_cfg, load_benchmark
 
 from legged_lab.sim.simulator import Simulator, contact_capacity
-from conftest import DEFAULT_POSE, T, anymal_cfg, load_benchmark
 
 TOTAL_MASS = 52.13485  # URDF: base 26.37317 + 4 x (2.781 + 3.071 + 0.33842 + 0.25)
 
@@ -251,7 +251,8 @@ def test_physics_profile_names_warp_kernels_and_their_stage():
     module = load_benchmark("profile_physics")
     assert module.kernel_name("_solve_init_dof__locals__kernel_3f2a9b1c_cuda_kernel_forward") == "_solve_init_dof"
     assert module.kernel_name("_joint_torque_kernel_0a1b2c3d_cuda_kernel_forward") == "_joint_torque_kernel"
-    assert module.kernel_name("void at::native::vectorized_elementwise_kernel<4, at::native::FillFunctor<float>>") is None
+    torch_kernel = "void at::native::vectorized_elementwise_kernel<4, at::native::FillFunctor<float>>"
+    assert module.kernel_name(torch_kernel) is None
     stages = module.kernel_stage_map()
     assert stages["_solve_init_dof"] == "solver" and stages["kinematics"] == "smooth"
     assert stages["collision"] == "collision_driver"
@@ -275,7 +276,7 @@ def test_contact_forces_of_the_last_substep_alone_equal_those_computed_every_sub
     envs = [LeggedRobot(anymal_cfg(2), device="cpu") for _ in range(2)]
     actions = 0.5 * torch.sin(torch.arange(2 * 12, dtype=torch.float32)).reshape(2, 12)
     last_only, every = [], []
-    for env, record in zip(envs, (last_only, every)):
+    for env, record in zip(envs, (last_only, every), strict=True):
         if record is every:
             step = simulator.mjw.step
 
@@ -287,7 +288,7 @@ def test_contact_forces_of_the_last_substep_alone_equal_those_computed_every_sub
             env.step(actions * (1 + len(record) % 3))
             record.append((env.contact_forces.clone(), env.sim.qpos.clone()))
     assert float(torch.stack([f for f, _ in last_only]).abs().max()) > 100.0  # the feet do carry load
-    for (forces, qpos), (forces_ref, qpos_ref) in zip(last_only, every):
+    for (forces, qpos), (forces_ref, qpos_ref) in zip(last_only, every, strict=True):
         torch.testing.assert_close(forces, forces_ref, rtol=1e-5, atol=1e-4)
         torch.testing.assert_close(qpos, qpos_ref, rtol=0, atol=0)
 

@@ -6,13 +6,12 @@ import mujoco
 import numpy as np
 import pytest
 import torch
+from conftest import make_deterministic
 
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.robots.description import build_robot
 from legged_lab.tasks import registry
 from legged_lab.terrains import HeightLookup, Terrain, generate_terrain
-
-from conftest import make_deterministic
 
 
 def rough_cfg(num_envs: int = 4):
@@ -111,13 +110,13 @@ def test_lookup_matches_mujoco_surface():
 
     rng = np.random.default_rng(0)
     # At grid vertices MuJoCo's surface is the vertex height.
-    for r, c in zip(rng.integers(1, nrow - 2, 40), rng.integers(1, ncol - 2, 40)):
+    for r, c in zip(rng.integers(1, nrow - 2, 40), rng.integers(1, ncol - 2, 40), strict=True):
         z = surface(ox + c * hs + 1e-5, oy + r * hs + 1e-5)
         assert abs(z - terrain.heights[r, c]) < 2e-3, (r, c)
     # Anywhere, MuJoCo interpolates a cell's vertices and the lookup takes the lowest of three.
     pts = rng.uniform([0.0, 0.0], [24.0, 40.0], size=(200, 2))
     ours = lookup(torch.tensor(pts, dtype=torch.float32)).numpy()
-    for (x, y), h in zip(pts, ours):
+    for (x, y), h in zip(pts, ours, strict=True):
         c, r = int((x - ox) / hs), int((y - oy) / hs)
         cell = terrain.heights[r:r + 2, c:c + 2]
         z = surface(x, y)

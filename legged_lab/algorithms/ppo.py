@@ -87,7 +87,8 @@ class SyncFreePPO(PPO):
         self.actor.distribution.update(self.actor.mlp(self.actor.get_latent(obs, masks, hidden_state)))
 
     def _gaussian_policy(self) -> bool:
-        return isinstance(getattr(self.actor, "distribution", None), GaussianDistribution) and not self.actor.is_recurrent
+        distribution = getattr(self.actor, "distribution", None)
+        return isinstance(distribution, GaussianDistribution) and not self.actor.is_recurrent
 
     def act(self, obs):
         if not self._gaussian_policy():
@@ -246,7 +247,7 @@ class SyncFreePPO(PPO):
                                                 lambda: self.optimizer.zero_grad(set_to_none=True), self.device)
 
         with torch.no_grad():
-            for p, saved in zip(params, saved_params):
+            for p, saved in zip(params, saved_params, strict=True):
                 p.copy_(saved)
             for p, st in self.optimizer.state.items():
                 for k, v in st.items():

@@ -91,9 +91,9 @@ def _discrete_obstacles(h: np.ndarray, rng: np.random.Generator, max_height: flo
     heights = [-max_height, -max_height / 2, max_height / 2, max_height]
     sizes = range(int(min_size / hs), int(max_size / hs), 4)
     for _ in range(num_rects):
-        w, l = rng.choice(sizes), rng.choice(sizes)
-        i, j = rng.choice(range(0, nx - w, 4)), rng.choice(range(0, ny - l, 4))
-        h[i:i + w, j:j + l] = rng.choice(heights)
+        w, d = rng.choice(sizes), rng.choice(sizes)
+        i, j = rng.choice(range(0, nx - w, 4)), rng.choice(range(0, ny - d, 4))
+        h[i:i + w, j:j + d] = rng.choice(heights)
     p = int(platform / hs)
     h[(nx - p) // 2:(nx + p) // 2, (ny - p) // 2:(ny + p) // 2] = 0.0
 

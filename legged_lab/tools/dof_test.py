@@ -23,9 +23,9 @@ ramp-hold profile 0 -> +1 -> hold -> -1 -> hold -> 0, scaled per control type:
 
 Per joint it flags ``hits_limit`` (reached position within 2 % of a finite range end, or torque at
 its limit for more than 20 % of the sweep under P/V), ``does_not_move`` (reached position range (P)
-or speed range (V) under 10 % of the commanded range; under T, less than 0.05 rad of motion) and ``wrong_direction`` (a joint that moves, with commanded and
-reached signal anti-correlated: position for P, speed for V, acceleration for T). Both judge the
-response: the reached signal less the held run's.
+or speed range (V) under 10 % of the commanded range; under T, less than 0.05 rad of motion) and
+``wrong_direction`` (a joint that moves, with commanded and reached signal anti-correlated: position
+for P, speed for V, acceleration for T). Both judge the response: the reached signal less the held run's.
 """
 
 from __future__ import annotations
@@ -70,7 +70,7 @@ def profile(num_steps: int) -> np.ndarray:
     """The unit test signal in [-1, 1], sampled at the end of each of ``num_steps`` control steps."""
     s = (np.arange(num_steps) + 1.0) / num_steps
     out = np.zeros(num_steps)
-    for (s0, v0), (s1, v1) in zip(PROFILE_KNOTS[:-1], PROFILE_KNOTS[1:]):
+    for (s0, v0), (s1, v1) in zip(PROFILE_KNOTS[:-1], PROFILE_KNOTS[1:], strict=True):
         inside = (s > s0) & (s <= s1)
         u = (s[inside] - s0) / (s1 - s0)
         out[inside] = v0 + (v1 - v0) * (1.0 - np.cos(np.pi * u)) / 2.0
@@ -289,8 +289,8 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
         joints[joint] = {
             "kp": float(kp[j]), "kd": float(kd[j]), "default": float(default[j]),
             **_analyze(control_type, traces["target"][:, j], traces["position"][:, j], traces["velocity"][:, j],
-                       traces["torque"][:, j], traces["held_position"][:, j], traces["held_velocity"][:, j], robot.joints.lower[j], robot.joints.upper[j],
-                       robot.joints.effort[j], dt),
+                       traces["torque"][:, j], traces["held_position"][:, j], traces["held_velocity"][:, j],
+                       robot.joints.lower[j], robot.joints.upper[j], robot.joints.effort[j], dt),
         }
     result = {
         "task": name,
@@ -351,7 +351,7 @@ def plot_dof_test(result: dict, path: str | Path) -> Path:
     rows = (n + cols - 1) // cols
     fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 2.7 * rows), squeeze=False)
     ctype, u, dt = result["control_type"], result["units"], result["dt"]
-    for ax, (joint, r) in zip(axes.flat, joints.items()):
+    for ax, (joint, r) in zip(axes.flat, joints.items(), strict=False):
         tr = result["traces"][joint]
         t = (np.arange(len(tr["target"])) + 1) * dt
         reached = tr["position"] if ctype == "P" else tr["velocity"]

@@ -34,7 +34,7 @@ def plot_traces(traces: dict[str, dict[str, np.ndarray]], dt: float, path: str |
     cols = 2 if n > 1 else 1
     rows = (n + cols - 1) // cols
     fig, axes = plt.subplots(rows, cols, figsize=(6.5 * cols, 2.8 * rows), squeeze=False)
-    for ax, (panel, lines) in zip(axes.flat, traces.items()):
+    for ax, (panel, lines) in zip(axes.flat, traces.items(), strict=False):
         for label, series in lines.items():
             series = np.asarray(series)
             style = "--" if label.startswith("cmd") else "-"
@@ -69,11 +69,11 @@ def plot_training(runs: dict[str, dict], tags: list[str], path: str | Path, titl
     plt = pyplot()
     fig, axes = plt.subplots(1, len(tags), figsize=(5.0 * len(tags), 3.4), squeeze=False)
     for label, scalars in runs.items():
-        for ax, tag in zip(axes.flat, tags):
+        for ax, tag in zip(axes.flat, tags, strict=False):
             if tag in scalars:
                 steps, values = scalars[tag]
                 ax.plot(steps, values, label=label)
-    for ax, tag in zip(axes.flat, tags):
+    for ax, tag in zip(axes.flat, tags, strict=False):
         ax.set_title(tag)
         ax.set_xlabel("iteration")
         ax.grid(alpha=0.3)

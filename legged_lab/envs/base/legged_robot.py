@@ -151,7 +151,8 @@ class LeggedRobot(VecEnv):
         self.last_dof_vel = torch.zeros(n, self.num_dof, device=dev)
         self.commands = torch.zeros(n, self.cfg.commands.num_commands, device=dev)
         r = self.cfg.commands.ranges
-        bounds = torch.tensor([r.lin_vel_x, r.lin_vel_y, r.ang_vel_yaw, r.heading], device=dev)[: self.commands.shape[1]]
+        bounds = torch.tensor([r.lin_vel_x, r.lin_vel_y, r.ang_vel_yaw, r.heading], device=dev)
+        bounds = bounds[: self.commands.shape[1]]
         self._command_low, self._command_span = bounds[:, 0], bounds[:, 1] - bounds[:, 0]
         os = self.cfg.normalization.obs_scales
         self.commands_scale = torch.tensor([os.lin_vel, os.lin_vel, os.ang_vel], device=dev)
@@ -388,7 +389,8 @@ class LeggedRobot(VecEnv):
         """The host's part of a step: counters, pushes at their interval, periodic checks, outputs."""
         self.common_step_counter += 1
         # Pushes change the base velocity after the step: the next physics step carries them.
-        if self.cfg.domain_rand.push_robots and self.floating_base and self.common_step_counter % self.push_interval == 0:
+        push_due = self.common_step_counter % self.push_interval == 0
+        if self.cfg.domain_rand.push_robots and self.floating_base and push_due:
             self._push_robots()
         if self.common_step_counter % self.cfg.sim.overflow_check_interval == 0:
             self.sim.check_overflow()

@@ -43,7 +43,8 @@ class LeggedRobotCfg(BaseConfig):
         platform_size = 3.0  # m, flat square at every tile centre where robots spawn
         spawn_xy_range = 1.0  # resets put the root at the tile origin + U(-range, range) in x and y
         # Height scan points (base frame, rotated by yaw only): legged_gym's 17 x 11 grid.
-        measured_points_x = [-0.8, -0.7, -0.6, -0.5, -0.4, -0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8]
+        measured_points_x = [-0.8, -0.7, -0.6, -0.5, -0.4, -0.3, -0.2, -0.1, 0.0,
+                             0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8]
         measured_points_y = [-0.5, -0.4, -0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
 
     class commands:
