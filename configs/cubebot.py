@@ -77,7 +77,6 @@ class CubeBotCfg(LeggedRobotCfg):
 
     class viewer(LeggedRobotCfg.viewer):
         camera_distance = 0.6
-        fps = 60
 
     class sim(LeggedRobotCfg.sim):
         dt = 1.0 / 120.0

@@ -17,6 +17,7 @@ import torch  # noqa: E402
 
 from legged_lab.tasks.inference import load_trained  # noqa: E402
 from legged_lab.utils.cli import build_parser, parse_args, run_or_exit  # noqa: E402
+from legged_lab.utils.config import ConfigError  # noqa: E402
 from legged_lab.utils.plots import plot_traces  # noqa: E402
 from legged_lab.utils.progress import Progress  # noqa: E402
 
@@ -49,7 +50,9 @@ def play(args) -> None:
 
             v = env.cfg.viewer
             recorder = VideoRecorder(env.sim, v.width, v.height, v.camera)
-        except Exception as exc:
+        except ConfigError:
+            raise
+        except Exception as exc:  # no OpenGL context on this machine: play the policy without a video
             print(f"note: no video ({type(exc).__name__}: {exc}); set MUJOCO_GL=egl or osmesa")
 
     steps = args.steps or env.max_episode_length

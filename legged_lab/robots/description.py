@@ -107,6 +107,7 @@ def _urdf_to_spec(urdf: str, source: str) -> mujoco.MjSpec:
 
 CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
 INTEGRATORS = {"implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST, "euler": mujoco.mjtIntegrator.mjINT_EULER}
+MESH_TYPES = {"plane": "plane", "heightfield": "heightfield"}
 
 
 def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -> RobotModel:
@@ -209,7 +210,7 @@ def _add_scene(spec: mujoco.MjSpec, terrain_cfg):
     grid = spec.add_material(name="grid", texrepeat=[1, 1], texuniform=True, reflectance=0.1)
     grid.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
     terrain = None
-    if getattr(terrain_cfg, "mesh_type", "plane") == "heightfield":
+    if choice("terrain.mesh_type", terrain_cfg.mesh_type, MESH_TYPES) == "heightfield":
         terrain = _add_heightfield(spec, terrain_cfg)
     else:
         spec.worldbody.add_geom(

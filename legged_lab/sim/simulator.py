@@ -185,11 +185,9 @@ class Simulator:
         # State.
         self.qpos = t(self.d.qpos)
         self.qvel = t(self.d.qvel)
-        self.qacc = t(self.d.qacc)
         self.ctrl = t(self.d.ctrl)
         self.xpos = t(self.d.xpos)  # (N, nbody, 3) body frame origins, world frame
         self.xquat = t(self.d.xquat)  # (N, nbody, 4)
-        self.geom_xpos = t(self.d.geom_xpos)  # (N, ngeom, 3)
         self.cfrc_ext = t(self.d.cfrc_ext)  # (N, nbody, 6): (torque, force) on each body, world frame
         self.overflow = t(self.d.overflow)
         # Control.

@@ -42,12 +42,6 @@ def quat_mul_matrix(b: torch.Tensor) -> torch.Tensor:
                         torch.stack((-by, bz, bw, -bx)), torch.stack((-bz, -by, bx, bw))))
 
 
-def quat_from_yaw(yaw: torch.Tensor) -> torch.Tensor:
-    half = 0.5 * yaw
-    zeros = torch.zeros_like(yaw)
-    return torch.stack((torch.cos(half), zeros, zeros, torch.sin(half)), dim=-1)
-
-
 def yaw_from_quat(q: torch.Tensor) -> torch.Tensor:
     """Heading angle of the body x axis projected on the ground plane."""
     w, x, y, z = q.unbind(-1)
@@ -64,7 +58,3 @@ def random_quat(n: int, device, generator: torch.Generator | None = None) -> tor
 
 def wrap_to_pi(angles: torch.Tensor) -> torch.Tensor:
     return torch.remainder(angles + torch.pi, 2.0 * torch.pi) - torch.pi
-
-
-def uniform(lower: float, upper: float, shape, device) -> torch.Tensor:
-    return (upper - lower) * torch.rand(shape, device=device) + lower

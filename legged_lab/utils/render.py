@@ -10,6 +10,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from legged_lab.utils.config import ConfigError
+
 
 def select_gl_backend() -> None:
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -22,6 +24,9 @@ class VideoRecorder:
         import mujoco
 
         self._mujoco = mujoco
+        if mujoco.mj_name2id(sim.mj_model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
+            cameras = [sim.mj_model.camera(i).name for i in range(sim.mj_model.ncam)]
+            raise ConfigError(f"viewer.camera {camera!r} is not a camera of the model; its cameras: {cameras}")
         self.sim, self.world, self.camera = sim, world, camera
         self.renderer = mujoco.Renderer(sim.mj_model, height=height, width=width)
         self.frames = []

@@ -6,9 +6,11 @@ A robot subclasses both and overrides a few fields (see ``configs/anymal_c.py``)
 
 from __future__ import annotations
 
-from legged_lab.utils.config import BaseConfig, ConfigError
+from legged_lab.utils.config import BaseConfig, ConfigError, choice
 
 SYNC_FREE_PPO = "legged_lab.algorithms.ppo:SyncFreePPO"
+# torch.compile modes rsl-rl accepts (its CUDA-graph modes clash with the actor/critic call pattern).
+TORCH_COMPILE_MODES = {None: None, "default": "default", "max-autotune-no-cudagraphs": "max-autotune-no-cudagraphs"}
 
 
 class LeggedRobotCfg(BaseConfig):
@@ -16,7 +18,6 @@ class LeggedRobotCfg(BaseConfig):
         num_envs = 4096
         num_envs_cpu = 64  # used instead of num_envs when running on the CPU and --num_envs is not given
         episode_length_s = 20.0  # episode length in seconds
-        send_timeouts = True  # report time-outs in extras["time_outs"] (bootstrapped by PPO)
 
     class observations:
         # Names of _obs_<name> terms, concatenated in this order. The policy sees noisy values; the
@@ -91,7 +92,6 @@ class LeggedRobotCfg(BaseConfig):
         armature = 0.0  # reflected rotor inertia added to every joint (kg m^2)
         joint_damping = 0.0
         joint_friction = 0.0
-        tracked_bodies = []  # extra bodies whose positions a task reads (e.g. a corner)
 
     class domain_rand:
         randomize_friction = True
@@ -157,7 +157,6 @@ class LeggedRobotCfg(BaseConfig):
     class viewer:
         camera = "track"
         camera_distance = 1.0  # scales the tracking camera's offset (1.0 suits a 0.5 m tall robot)
-        fps = 50
         width = 640
         height = 360
 
@@ -271,6 +270,7 @@ def train_cfg_to_rsl_rl(train_cfg: LeggedRobotCfgPPO) -> dict:
         "run_name": runner["run_name"],
         "logger": runner["logger"],
         "check_for_nan": runner["check_for_nan"],
+        "torch_compile_mode": choice("runner.torch_compile_mode", runner["torch_compile_mode"], TORCH_COMPILE_MODES),
         "seed": d["seed"],
         "obs_groups": d["obs_groups"],
         "actor": d["actor"],
