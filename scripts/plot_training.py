@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from legged_lab.utils.cli import fail
 from legged_lab.utils.plots import plot_training, read_scalars
 
 DEFAULT_TAGS = ["Train/mean_reward", "Episode_Reward/tracking_lin_vel", "Perf/total_fps"]
@@ -45,7 +46,7 @@ def main() -> None:
         label, _, folder = item.rpartition("=")
         folder = Path(folder)
         if not folder.is_dir():
-            raise SystemExit(f"error: run folder not found: {folder}")
+            fail(f"run folder not found: {folder}")
         runs[label or folder.name] = folder
     scalars = {label: read_scalars(folder) for label, folder in runs.items()}  # event files read once
     known = set().union(*scalars.values())
@@ -53,7 +54,7 @@ def main() -> None:
         if tag not in known:
             near = difflib.get_close_matches(tag, sorted(known), n=1, cutoff=0.85)
             if near:  # a typo, not a tag that a short run has not logged yet (Train/* needs finished episodes)
-                raise SystemExit(f"error: no run logs the tag '{tag}'; did you mean {near[0]}?")
+                fail(f"no run logs the tag '{tag}'; did you mean {near[0]}?")
             print(f"note: no run logs '{tag}' (yet): its panel stays empty")
     output = Path(args.output) if args.output else next(iter(runs.values())) / "plots" / "training.png"
     plot_training(scalars, args.tags, output)

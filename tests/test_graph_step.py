@@ -92,3 +92,27 @@ def test_training_with_the_captured_update(tmp_path):
     assert runner.alg._update_graph is not None
     assert all(torch.isfinite(p).all() for p in runner.alg.actor.parameters())
     assert any(log_dir.glob("model_*.pt"))
+
+
+class _HostReadingRobot(LeggedRobot):
+    """A reward term that reads the host (a Python if on a tensor): it cannot be captured."""
+
+    def _reward_tracking_lin_vel(self):
+        if self.commands[:, 0].abs().max() > 10.0:
+            return torch.zeros(self.num_envs, device=self.device)
+        return super()._reward_tracking_lin_vel()
+
+
+def test_a_step_that_cannot_be_captured_is_an_error_naming_the_switch():
+    from legged_lab.utils.errors import GraphCaptureError
+
+    env = _HostReadingRobot(anymal_cfg(16, sim__capture_env_step=True), device="cuda")
+    actions = torch.zeros(16, 12, device="cuda")
+    env.step(actions)  # the first step runs eagerly (it compiles every kernel), the second captures
+    with pytest.raises(GraphCaptureError, match="sim.capture_env_step=False"):
+        env.step(actions)
+    assert env.cfg.sim.capture_env_step  # the config still says what was asked
+    eager = _HostReadingRobot(anymal_cfg(16, sim__capture_env_step=False), device="cuda")
+    for _ in range(3):
+        eager.step(actions)  # asked for eagerly: it runs
+    assert eager._step_graph is None

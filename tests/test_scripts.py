@@ -120,6 +120,34 @@ def test_missing_run_and_incompatible_checkpoint(trained_run, tmp_path):
     assert sorted(p.name for p in trained_run.rglob("*")) == before  # nothing overwritten or added
 
 
+BUGGY_TERM = """
+from legged_lab.envs.base.legged_robot import LeggedRobot
+from legged_lab.tasks.registry import register
+from configs.anymal_c import AnymalCFlatCfg, AnymalCFlatCfgPPO
+
+
+class BuggyRobot(LeggedRobot):
+    def _reward_tracking_lin_vel(self):
+        return {}["no such buffer"]
+
+
+register("buggy_anymal", BuggyRobot, AnymalCFlatCfg, AnymalCFlatCfgPPO)
+"""
+
+
+def test_a_bug_in_a_term_shows_its_traceback_and_a_bad_set_stays_one_line(tmp_path):
+    config_file = tmp_path / "buggy.py"
+    config_file.write_text(BUGGY_TERM)
+    common = (f"--config_file={config_file}", "--task=buggy_anymal", "--num_envs=2", "--device=cpu",
+              "--max_iterations=1", f"--log_root={tmp_path / 'logs'}")
+    result = run_script("train.py", *common, check=False)
+    assert result.returncode == 1, result.stderr
+    assert "Traceback" in result.stderr and "_reward_tracking_lin_vel" in result.stderr
+    assert "KeyError: 'no such buffer'" in result.stderr
+    line = _one_error_line(run_script("train.py", *common, "--set", "rewards.scales.torqes=-1e-4", check=False))
+    assert "did you mean rewards.scales.torques" in line
+
+
 def test_missing_robot_file_is_one_line(tmp_path):
     line = _one_error_line(run_script("train.py", "--task=anymal_flat", "--device=cpu", f"--log_root={tmp_path}",
                                       "--set", "asset.file=/nonexistent/robot.urdf", check=False))
@@ -288,6 +316,6 @@ def test_plot_training_plots_and_summarizes_a_run_and_names_a_mistyped_tag(train
     assert "Episode_Reward/tracking_lin_vel (last)" in out.stdout
     result = run_script("plot_training.py", str(trained_run), "-o", str(tmp_path / "x.png"), "--tags",
                         "Episode_Reward/tracking_lin_vell", check=False)
-    assert result.returncode == 1 and not (tmp_path / "x.png").exists()
+    assert result.returncode == 2 and not (tmp_path / "x.png").exists()
     assert result.stderr.strip() == ("error: no run logs the tag 'Episode_Reward/tracking_lin_vell'; "
                                      "did you mean Episode_Reward/tracking_lin_vel?")

@@ -13,7 +13,7 @@ stay on the device and reach the host in one read at the end of the update, acti
 without sampling. The arithmetic of the update is rsl-rl's (``tests/test_ppo.py`` runs both from one
 state and compares).
 
-With ``capture_update`` (experimental, CUDA only) each mini-batch step (forward, backward, gradient
+With ``capture_update`` (CUDA only) each mini-batch step (forward, backward, gradient
 clipping, Adam step, learning-rate adaptation) is recorded once as a CUDA graph and replayed per
 mini-batch on static buffers, which removes the launch cost of its few hundred kernels.
 
@@ -31,6 +31,8 @@ from rsl_rl.modules.distribution import GaussianDistribution
 from rsl_rl.storage.rollout_storage import RolloutStorage
 from rsl_rl.utils import compile_model
 from tensordict import TensorDict
+
+from legged_lab.utils.errors import GraphCaptureError
 
 CAPTURE_DEVICES = ("cuda",)
 
@@ -62,7 +64,7 @@ class SyncFreePPO(PPO):
                 chain(self.actor.parameters(), self.critic.parameters()), lr=self.learning_rate, fused=True)
         self._lr = torch.tensor(float(self.learning_rate), device=self.device)
         self._sums = torch.zeros(3, device=self.device)  # value loss, surrogate loss, entropy of an update
-        # Experimental (see docs/performance.md): replay each mini-batch step as one CUDA graph.
+        # CUDA: replay each mini-batch step as one CUDA graph (docs/performance.md).
         self.capture_update = capture_update
         self._update_graph: torch.cuda.CUDAGraph | None = None
         self._graph_state: list[int] = []
@@ -243,8 +245,11 @@ class SyncFreePPO(PPO):
         saved_state = {p: {k: v.clone() for k, v in st.items()} for p, st in self.optimizer.state.items()}
         saved_lr, saved_sums = self._lr.clone(), self._sums.clone()
 
-        self._update_graph = capture_cuda_graph(lambda: self._mini_batch_step(batch),
-                                                lambda: self.optimizer.zero_grad(set_to_none=True), self.device)
+        try:
+            self._update_graph = capture_cuda_graph(lambda: self._mini_batch_step(batch),
+                                                    lambda: self.optimizer.zero_grad(set_to_none=True), self.device)
+        except RuntimeError as exc:
+            raise GraphCaptureError("the PPO mini-batch step", "algorithm.capture_update", exc) from exc
 
         with torch.no_grad():
             for p, saved in zip(params, saved_params, strict=True):

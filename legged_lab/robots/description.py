@@ -18,12 +18,13 @@ import mujoco
 import numpy as np
 
 from legged_lab.utils.config import choice
+from legged_lab.utils.errors import UserError
 
 ROOT_DIR = Path(__file__).resolve().parents[2]
 RESOURCES_DIR = ROOT_DIR / "resources" / "robots"
 
 
-class RobotDescriptionError(RuntimeError):
+class RobotDescriptionError(UserError, RuntimeError):
     """A robot file is missing or cannot be read. The message names the file and the fix."""
 
 

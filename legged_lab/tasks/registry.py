@@ -23,11 +23,12 @@ import torch
 from legged_lab.envs.base.legged_robot_config import LeggedRobotCfgPPO, train_cfg_to_rsl_rl
 from legged_lab.robots.description import ROOT_DIR
 from legged_lab.utils.config import apply_overrides, class_to_dict
+from legged_lab.utils.errors import UserError
 
 DEFAULT_LOG_ROOT = ROOT_DIR / "logs"
 
 
-class TaskError(LookupError):
+class TaskError(UserError, LookupError):
     """Unknown task, bad config file, or a run/checkpoint that cannot be found or loaded."""
 
 

@@ -6,10 +6,7 @@ import argparse
 import sys
 from collections.abc import Callable
 
-from legged_lab.robots.description import RobotDescriptionError
-from legged_lab.utils.config import ConfigError
-
-USER_ERRORS = (ConfigError, RobotDescriptionError, LookupError)
+from legged_lab.utils.errors import UserError
 
 
 def build_parser(description: str, default_task: str = "anymal_flat") -> argparse.ArgumentParser:
@@ -53,9 +50,10 @@ def fail(message: str, code: int = 2) -> None:
 
 
 def run_or_exit(fn: Callable):
-    """Run fn; a user error (bad task, key, file, checkpoint) becomes one line on stderr and exit 2."""
+    """Run fn; a user error (bad task, key, file, checkpoint) becomes one line on stderr and exit 2.
+    Any other exception is a bug: it propagates with its traceback (exit 1)."""
     try:
         return fn()
-    except USER_ERRORS as exc:
+    except UserError as exc:
         message = exc.args[0] if exc.args else str(exc)
         fail(str(message))

@@ -13,8 +13,10 @@ import difflib
 import inspect
 from typing import Any
 
+from legged_lab.utils.errors import UserError
 
-class ConfigError(ValueError):
+
+class ConfigError(UserError, ValueError):
     """A config key or value given by the user is wrong. The message names the problem and the fix."""
 
 

@@ -11,7 +11,6 @@ config lists which are used (non-zero reward scales; observation name lists).
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 import torch
@@ -23,6 +22,7 @@ from legged_lab.robots.description import build_robot
 from legged_lab.sim.simulator import Simulator
 from legged_lab.terrains import HeightLookup
 from legged_lab.utils.config import ConfigError, class_to_dict
+from legged_lab.utils.errors import GraphCaptureError
 from legged_lab.utils.math import quat_rotate, quat_rotate_inverse, random_quat, wrap_to_pi, yaw_from_quat
 
 
@@ -334,11 +334,8 @@ class LeggedRobot(VecEnv):
     def _capture_step(self) -> None:
         try:
             self._step_graph = self.sim.capture_with_torch(lambda: self._device_step(self._step_actions))
-        except RuntimeError as exc:  # e.g. an op that cannot be captured: keep stepping eagerly
-            warnings.warn(f"sim.capture_env_step: capture failed ({str(exc).splitlines()[0][:200]}); "
-                          "the env step runs eagerly", RuntimeWarning, stacklevel=3)
-            self.cfg.sim.capture_env_step = False
-            return
+        except RuntimeError as exc:
+            raise GraphCaptureError("the env step", "sim.capture_env_step", exc) from exc
         self._graph_obs, self._graph_log = self.obs_dict, self.extras["log"]  # the graph's outputs
 
     def _device_step(self, actions: torch.Tensor) -> None:
