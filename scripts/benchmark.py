@@ -8,8 +8,8 @@ For each task and world count it measures
   3. rollout with the policy in the loop (env steps/s),
   4. full PPO iterations, collection + learning (env steps/s),
   5. GPU memory per world (warp pool + torch allocations held by the env, divided by worlds).
-It prints one table, writes JSON (card, versions, date) to benchmarks/results/ and a PNG of env
-steps/s against num_envs.
+It prints one table and writes JSON (card, versions, date, the command) and a PNG of env steps/s
+against num_envs into --out (default: logs/benchmarks/ under the working directory).
 
 ``--profile`` adds where an env step's time goes (CUDA kernel time of physics vs torch ops, against
 the step's wall time: a wall time well above the kernel time means the host's launches are the
@@ -40,7 +40,7 @@ from legged_lab.tasks import registry
 from legged_lab.utils.cli import run_or_exit
 from legged_lab.utils.plots import pyplot
 
-RESULTS_DIR = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+DEFAULT_OUT = Path("logs") / "benchmarks"  # under the working directory, beside the training runs
 STAGES = ("physics", "env", "rollout", "train")
 
 
@@ -200,8 +200,8 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
 def profile_one(task: str, num_envs: int, device: str, steps: int, overrides: list[str] = (),
                 update: bool = True) -> dict:
     """Kernel-time split of an env step and of one PPO update, on an env of its own. main() runs these
-    after every timed run: in session 8, timings taken after a profile in the same process read 1-3 %
-    below standalone ones (docs/performance.md)."""
+    after every timed run, because timings taken after a profile in the same process read 1-3 % below
+    standalone ones."""
     args = _run_args(num_envs, device, overrides)
     env, _ = registry.make_env(task, args)
     env.reset()
@@ -253,7 +253,7 @@ def main() -> None:
     p.add_argument("--stages", nargs="+", default=list(STAGES), choices=STAGES,
                    help="what to measure; 'physics' alone skips the env, policy and training")
     p.add_argument("--profile", action="store_true", help="also split an env step's kernel time (physics vs torch)")
-    p.add_argument("--out", default=str(RESULTS_DIR))
+    p.add_argument("--out", default=str(DEFAULT_OUT), help="folder for the JSON and PNG (default: %(default)s)")
     args = p.parse_args()
     stages = tuple(s for s in STAGES if s in args.stages)
     device = args.device or registry.default_device()
