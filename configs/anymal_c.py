@@ -7,7 +7,8 @@ from legged_lab.tasks.registry import register
 
 class AnymalCFlatCfg(LeggedRobotCfg):
     class init_state(LeggedRobotCfg.init_state):
-        pos = [0.0, 0.0, 0.6]
+        pos = [0.0, 0.0, 0.6]  # m: legged_gym's ANYmal start, just above its standing base height
+        # rad: legged_gym's ANYmal standing pose (hips 0, thighs +-0.4, knees -+0.8)
         default_joint_angles = {
             "LF_HAA": 0.0, "LH_HAA": 0.0, "RF_HAA": 0.0, "RH_HAA": 0.0,
             "LF_HFE": 0.4, "LH_HFE": -0.4, "RF_HFE": 0.4, "RH_HFE": -0.4,
@@ -15,75 +16,66 @@ class AnymalCFlatCfg(LeggedRobotCfg):
         }
 
     class control(LeggedRobotCfg.control):
-        stiffness = {"HAA": 80.0, "HFE": 80.0, "KFE": 80.0}
-        damping = {"HAA": 2.0, "HFE": 2.0, "KFE": 2.0}
-        action_scale = 0.5
-        decimation = 4
+        stiffness = {"HAA": 80.0, "HFE": 80.0, "KFE": 80.0}  # N m/rad: legged_gym's ANYmal PD gains
+        damping = {"HAA": 2.0, "HFE": 2.0, "KFE": 2.0}  # N m s/rad: legged_gym's ANYmal PD gains
+        action_scale = 0.5  # legged_gym's ANYmal value (the base's too)
+        decimation = 4  # legged_gym's ANYmal value (the base's too)
 
     class asset(LeggedRobotCfg.asset):
-        file = "{LEGGED_LAB_ROBOTS}/anymal_c/anymal_c.urdf.xacro"
-        name = "anymal_c"
-        foot_name = "FOOT"
-        penalize_contacts_on = ["SHANK", "THIGH"]
-        terminate_after_contacts_on = ["base"]
-        self_collisions = False
+        file = "{LEGGED_LAB_ROBOTS}/anymal_c/anymal_c.urdf.xacro"  # ANYbotics' ANYmal C description
+        name = "anymal_c"  # MuJoCo model name
+        foot_name = "FOOT"  # ANYmal's foot links are LF_FOOT, RF_FOOT, LH_FOOT, RH_FOOT
+        penalize_contacts_on = ["SHANK", "THIGH"]  # legged_gym's ANYmal: legs touch the ground only with the feet
+        terminate_after_contacts_on = ["base"]  # legged_gym's ANYmal: a base contact is a fall
+        self_collisions = False  # legged_gym's ANYmal value (the base's too)
 
     class commands(LeggedRobotCfg.commands):
-        heading_command = False
-        resampling_time = 4.0
+        heading_command = False  # legged_gym's flat task commands the yaw rate directly
+        resampling_time = 4.0  # s: legged_gym's flat task, five commands per 20 s episode
 
         class ranges(LeggedRobotCfg.commands.ranges):
-            ang_vel_yaw = [-1.5, 1.5]
+            ang_vel_yaw = [-1.5, 1.5]  # rad/s: legged_gym's flat-task range
 
     class domain_rand(LeggedRobotCfg.domain_rand):
-        # legged_gym's range, which PhysX averaged with the ground's 1.0: contacts saw [0.5, 1.25]. Unaveraged,
-        # a sixth of the worlds are near ice (run 3's policy fell in 26 % of the worlds below 0.25, 2-5 % elsewhere).
-        friction_range = [0.0, 1.5]
+        friction_range = [0.0, 1.5]  # legged_gym's ANYmal range; averaged with the ground's 1.0 it acts as [0.5, 1.25]
+        # as PhysX did in legged_gym: unaveraged, a sixth of the worlds are near ice (docs/results.md)
         friction_average_with_ground = True
-        randomize_base_mass = True
-        added_mass_range = [-5.0, 5.0]
+        randomize_base_mass = True  # legged_gym's ANYmal randomizes the base mass
+        added_mass_range = [-5.0, 5.0]  # kg: legged_gym's ANYmal range
 
     class rewards(LeggedRobotCfg.rewards):
-        base_height_target = 0.5
-        max_contact_force = 350.0
+        base_height_target = 0.5  # m: ANYmal's standing base height
+        max_contact_force = 350.0  # N: legged_gym's ANYmal value
 
         class scales(LeggedRobotCfg.rewards.scales):
-            orientation = -5.0
-            torques = -0.000025
-            feet_air_time = 2.0
+            orientation = -5.0  # legged_gym's flat task: keep the base level
+            torques = -0.000025  # legged_gym's flat-task weight
+            feet_air_time = 2.0  # legged_gym's flat-task weight: longer steps
 
     class sim(LeggedRobotCfg.sim):
-        # Worlds converge in 4.2 Newton iterations on average (benchmarks/profile_physics.py), but the batch
-        # runs until its slowest world stops. 4/8: training 485 k -> 656 k env steps/s at 4096 worlds, learning
-        # unchanged (tracking 0.86-0.90 over five seeds either way; H200, docs/results.md "Seeds").
-        iterations = 4
-        ls_iterations = 8
-        # Same motion as implicitfast for a motor-driven robot (tests/test_sim.py), less work: training 611 k ->
-        # 626 k env steps/s at 4096 worlds, tracking 0.87-0.89 over three seeds (H100, docs/results.md "Session 8").
-        integrator = "euler"
+        iterations = 4  # 4/8 Newton iterations: 35 % faster training, same learning over five runs (docs/results.md)
+        ls_iterations = 8  # cut along with iterations: 4/8 (docs/results.md)
+        integrator = "euler"  # motion as implicitfast's for a motor-driven robot (tests/test_sim.py), 2-3 % faster
 
 
 class AnymalCFlatCfgPPO(LeggedRobotCfgPPO):
     class runner(LeggedRobotCfgPPO.runner):
-        experiment_name = "flat_anymal_c"
-        max_iterations = 300
+        experiment_name = "flat_anymal_c"  # legged_gym's log folder of the task
+        max_iterations = 300  # legged_gym's flat-task length; tracking reaches 0.86-0.90 (docs/results.md)
 
     class actor(LeggedRobotCfgPPO.actor):
-        hidden_dims = [128, 64, 32]
+        hidden_dims = [128, 64, 32]  # legged_gym's flat-task networks
 
         class distribution_cfg(LeggedRobotCfgPPO.actor.distribution_cfg):
-            # legged_gym's 1.0 left 1 in 3 seeds unable to stand: with PD torques applied at once (no actuator
-            # network) nearly every step's reward is clipped to 0 at that noise (benchmarks/reward_signal.py).
-            # 0.5: ten runs of ten (five seeds, two solver settings) reach tracking 0.86-0.90 in 300 iterations
-            # (docs/results.md "Seeds").
+            # legged_gym's 1.0 leaves some seeds unable to stand; 0.5 learns in ten runs of ten (docs/results.md)
             init_std = 0.5
 
     class critic(LeggedRobotCfgPPO.critic):
-        hidden_dims = [128, 64, 32]
+        hidden_dims = [128, 64, 32]  # legged_gym's flat-task networks
 
     class algorithm(LeggedRobotCfgPPO.algorithm):
-        entropy_coef = 0.01
-        capture_update = True  # CUDA: each mini-batch step one graph replay (17-40 % faster end to end, session 6)
+        entropy_coef = 0.01  # legged_gym's value (the base's too)
+        capture_update = True  # CUDA: each mini-batch step one graph replay, training 17-40 % faster (README)
 
 
 register("anymal_flat", LeggedRobot, AnymalCFlatCfg, AnymalCFlatCfgPPO, aliases=("anymal_c_flat",))
@@ -93,28 +85,29 @@ class AnymalCRoughCfg(AnymalCFlatCfg):
     """legged_gym's AnymalCRoughCfg: curriculum terrain, height scan, base-config commands and rewards."""
 
     class terrain(AnymalCFlatCfg.terrain):
-        mesh_type = "heightfield"
-        curriculum = True
+        mesh_type = "heightfield"  # legged_gym's rough task: the curriculum terrain
+        curriculum = True  # legged_gym's rough task (the base's too)
 
     class observations(AnymalCFlatCfg.observations):
-        policy = AnymalCFlatCfg.observations.policy + ["height_scan"]  # 48 + 187
-        critic = AnymalCFlatCfg.observations.critic + ["height_scan"]
+        policy = AnymalCFlatCfg.observations.policy + ["height_scan"]  # plus the 187-point height scan: 48 + 187
+        critic = AnymalCFlatCfg.observations.critic + ["height_scan"]  # plus the height scan
 
+    # legged_gym's rough task keeps the base commands: a heading, resampled every 10 s
     class commands(LeggedRobotCfg.commands):
-        heading_command = True
-        resampling_time = 10.0
+        heading_command = True  # the base's value, which the flat task changes
+        resampling_time = 10.0  # s: the base's value, which the flat task changes
 
     class domain_rand(AnymalCFlatCfg.domain_rand):
-        friction_range = [0.5, 1.25]
+        friction_range = [0.5, 1.25]  # legged_gym's base range; averaged with the ground it acts as [0.75, 1.125]
 
+    # the base solver (10/20 iterations, implicitfast): the flat task's 4/8 and euler are measured on flat ground only
     class sim(LeggedRobotCfg.sim):
-        # MuJoCo's 10/20 Newton iterations and implicitfast: the flat task's 4/8 and euler are not yet
-        # trained on heightfields.
         pass
 
     class rewards(AnymalCFlatCfg.rewards):
-        max_contact_force = 500.0
+        max_contact_force = 500.0  # N: legged_gym's rough-task value
 
+        # legged_gym's rough task keeps the base reward scales, not the flat task's
         class scales(LeggedRobotCfg.rewards.scales):
             pass
 
@@ -123,7 +116,7 @@ class AnymalCRoughCfgPPO(LeggedRobotCfgPPO):
     """legged_gym's: the base PPO config (512-256-128 networks, 1500 iterations) under its own name."""
 
     class runner(LeggedRobotCfgPPO.runner):
-        experiment_name = "rough_anymal_c"
+        experiment_name = "rough_anymal_c"  # legged_gym's log folder of the task
 
 
 register("anymal_rough", LeggedRobot, AnymalCRoughCfg, AnymalCRoughCfgPPO, aliases=("anymal_c_rough",))

@@ -1,7 +1,7 @@
 """CubeBot: a reaction-wheel cube that learns to stand on a corner (the CubeBot_IsaacGym write-up).
 
 ``cubebot`` is tuned to hold the corner: penalty multiplier 0.1 and a quarter of the resets on the corner
-pose (docs/results.md, session 5: the write-up's 0.5 and uniform resets alone reach an edge, not the corner).
+pose (docs/results.md: the write-up's 0.5 and uniform resets alone reach an edge, not the corner).
 Also the presets of the write-up's penalty-multiplier study, the write-up's task exactly (uniform resets):
 tasks ``cubebot_penalty_<m>`` for m in 0, 0.1, 0.5, 1.0. See README, "CubeBot penalty study".
 """
@@ -15,103 +15,98 @@ PENALTY_MULTIPLIERS = (0.0, 0.1, 0.5, 1.0)
 
 class CubeBotCfg(LeggedRobotCfg):
     class env(LeggedRobotCfg.env):
-        num_envs = 8192
-        episode_length_s = 500 / 60  # 500 control steps at 60 Hz, as in the write-up
+        num_envs = 8192  # a cube's world is cheap: 8192 worlds x 16 steps per iteration, 80 M steps in 610
+        episode_length_s = 500 / 60  # s: 500 control steps at 60 Hz, as in the write-up
 
     class observations(LeggedRobotCfg.observations):
+        # the write-up's observation: root position, orientation and velocities, wheel speeds
         policy = ["root_pos", "root_quat", "root_lin_vel", "root_ang_vel", "wheel_vel"]
-        critic = ["root_pos", "root_quat", "root_lin_vel", "root_ang_vel", "wheel_vel"]
+        critic = ["root_pos", "root_quat", "root_lin_vel", "root_ang_vel", "wheel_vel"]  # the same terms
 
     class commands(LeggedRobotCfg.commands):
-        num_commands = 0
-        heading_command = False
+        num_commands = 0  # no commands: the task is to stand on a corner
+        heading_command = False  # no commands, no heading
 
     class init_state(LeggedRobotCfg.init_state):
-        random_orientation = True
+        random_orientation = True  # the write-up's resets: uniformly random orientations
         drop_height = 0.002  # gap between the lowest bumper and the floor at reset (m)
-        joint_pos_scale_range = [1.0, 1.0]
-        joint_pos_noise = 3.14159  # wheel angles are irrelevant: spread them
-        joint_vel_range = [-5.0, 5.0]  # small random wheel speeds (rad/s)
-        base_vel_range = [0.0, 0.0]
-        # Share of resets placed on corner 0 instead (tilted by N(0, corner_start_tilt) rad): reference-state
-        # initialization, a training aid (off in the write-up's task; play and evaluation turn it off). Without
-        # it the policy reaches the corner but never learns to hold it.
+        joint_pos_scale_range = [1.0, 1.0]  # the wheels' defaults are 0: joint_pos_noise sets their angles
+        joint_pos_noise = 3.14159  # rad: wheel angles are irrelevant, spread them
+        joint_vel_range = [-5.0, 5.0]  # rad/s: small random wheel speeds
+        base_vel_range = [0.0, 0.0]  # the cube starts at rest
+        # share of resets on corner 0, a training aid (off in play and evaluation): without it the corner is not held
         corner_start_fraction = 0.25
-        corner_start_tilt = 0.1
+        corner_start_tilt = 0.1  # rad, std of the tilt of those corner starts (about x and y)
 
     class control(LeggedRobotCfg.control):
-        control_type = "V"
+        control_type = "V"  # the write-up's velocity-controlled wheels
         stiffness = {"wheel": 0.05}  # N m per rad/s of speed error; 40 rad/s of error saturates 2 N m
-        damping = {"wheel": 0.0}
+        damping = {"wheel": 0.0}  # a pure proportional velocity loop
         action_scale = 200.0  # action 1 = 200 rad/s, the wheels' limit
-        decimation = 2
+        decimation = 2  # 120 Hz physics, 60 Hz control, as in the write-up
 
     class asset(LeggedRobotCfg.asset):
-        file = "{LEGGED_LAB_ROBOTS}/cubebot/cubebot.urdf.xacro"
-        name = "cubebot"
-        reward_corner = "corner_0"
-        terminate_after_contacts_on = []
-        penalize_contacts_on = []
+        file = "{LEGGED_LAB_ROBOTS}/cubebot/cubebot.urdf.xacro"  # the cube, six wheels, eight corner bumpers
+        name = "cubebot"  # MuJoCo model name
+        reward_corner = "corner_0"  # body whose height the corner_height term rewards
+        terminate_after_contacts_on = []  # the cube may touch the floor anywhere (the base's value too)
+        penalize_contacts_on = []  # no collision penalty (the base's value too)
 
     class domain_rand(LeggedRobotCfg.domain_rand):
-        randomize_friction = False
-        push_robots = False
+        randomize_friction = False  # the write-up randomizes no friction
+        push_robots = False  # the write-up pushes nothing
 
     class rewards(LeggedRobotCfg.rewards):
-        only_positive_rewards = False
+        only_positive_rewards = False  # the write-up's reward is not clipped: the wheel penalty counts in every step
 
+        # the write-up's two terms replace the base's legged-robot terms
         class scales:
-            corner_height = 1.0
-            wheel_speed = -0.1  # the write-up's penalty multiplier; at 0.5 (its choice) the cube stays on an edge
+            corner_height = 1.0  # per m of corner 0's height: the task's objective
+            wheel_speed = -0.1  # penalty multiplier that holds the corner; the write-up's 0.5 stays on an edge
 
     class normalization(LeggedRobotCfg.normalization):
         clip_actions = 1.0  # actions are wheel speeds in [-1, 1] x 200 rad/s, as in the write-up
 
         class obs_scales(LeggedRobotCfg.normalization.obs_scales):
-            root_pos = 1.0
-            lin_vel = 0.5
-            ang_vel = 0.25
+            root_pos = 1.0  # multiplies the root position (m)
+            lin_vel = 0.5  # multiplies the root's world-frame linear velocity (m/s)
+            ang_vel = 0.25  # multiplies the root's world-frame angular velocity (rad/s; the base's value too)
 
     class noise(LeggedRobotCfg.noise):
-        add_noise = False
+        add_noise = False  # the write-up adds no observation noise
 
     class viewer(LeggedRobotCfg.viewer):
-        camera_distance = 0.6
+        camera_distance = 0.6  # closer, for a 0.3 m cube
 
     class sim(LeggedRobotCfg.sim):
-        dt = 1.0 / 120.0
-        # Worlds converge in 1.7 Newton iterations on average (benchmarks/profile_physics.py); the cap only
-        # bounds the slowest, whom the whole batch waits for. 4/8: training 0.90 -> 1.05 M env steps/s at
-        # 4096 worlds and the corner held (0.516, 0.520 m over two seeds vs 0.500 m at 10/20; H200, docs/results.md).
-        iterations = 4
-        ls_iterations = 8
-        # Same motion as implicitfast with the wheels spinning (tests/test_cubebot.py), less work: training
-        # 1.03 -> 1.05 M env steps/s at 4096 worlds, the corner held as well over three seeds (H100, docs/results.md).
-        integrator = "euler"
+        dt = 1.0 / 120.0  # s: 120 Hz physics, as in the write-up
+        iterations = 4  # 4/8 Newton iterations: 17 % faster training, the corner held (docs/results.md)
+        ls_iterations = 8  # cut along with iterations: 4/8 (docs/results.md)
+        integrator = "euler"  # motion as implicitfast's (tests/test_cubebot.py), 2 % faster, corner held
 
 
 class CubeBotCfgPPO(LeggedRobotCfgPPO):
     class runner(LeggedRobotCfgPPO.runner):
-        experiment_name = "cubebot"
-        num_steps_per_env = 16
+        experiment_name = "cubebot"  # log folder of the task
+        num_steps_per_env = 16  # the write-up's PPO horizon
         max_iterations = 610  # 8192 envs x 16 steps x 610 = 80 M env steps
-        save_interval = 100
+        save_interval = 100  # fewer checkpoints for a short training
 
     class actor(LeggedRobotCfgPPO.actor):
-        hidden_dims = [128, 128]
-        obs_normalization = True
+        hidden_dims = [128, 128]  # the write-up's network
+        obs_normalization = True  # the write-up normalizes its inputs
 
     class critic(LeggedRobotCfgPPO.critic):
-        hidden_dims = [128, 128]
-        obs_normalization = True
+        hidden_dims = [128, 128]  # the write-up's network
+        obs_normalization = True  # the write-up normalizes its inputs
 
     class algorithm(LeggedRobotCfgPPO.algorithm):
-        learning_rate = 3.0e-4
-        desired_kl = 0.008
-        num_learning_epochs = 8
-        num_mini_batches = 4
-        entropy_coef = 0.0
-        capture_update = True  # CUDA: 32 small mini-batch steps per update are launch-bound (0.33 -> 0.07 s)
+        learning_rate = 3.0e-4  # the write-up's PPO
+        desired_kl = 0.008  # the write-up's KL threshold
+        num_learning_epochs = 8  # the write-up's; with 4 the cube stays on an edge (docs/results.md)
+        num_mini_batches = 4  # the base's value
+        entropy_coef = 0.0  # the write-up's: no entropy bonus
+        capture_update = True  # CUDA: 32 small mini-batch steps are launch-bound: 0.33 -> 0.07 s per update (README)
 
 
 register("cubebot", CubeBot, CubeBotCfg, CubeBotCfgPPO)
@@ -119,9 +114,9 @@ register("cubebot", CubeBot, CubeBotCfg, CubeBotCfgPPO)
 
 def _penalty_preset(multiplier: float):
     cfg, train = CubeBotCfg(), CubeBotCfgPPO()
-    cfg.rewards.scales.wheel_speed = -multiplier
+    cfg.rewards.scales.wheel_speed = -multiplier  # the multiplier under study
     cfg.init_state.corner_start_fraction = 0.0  # the write-up's resets: uniformly random orientations
-    train.runner.experiment_name = f"cubebot_penalty_{multiplier:g}"
+    train.runner.experiment_name = f"cubebot_penalty_{multiplier:g}"  # a log folder per preset
     return cfg, train
 
 

@@ -15,241 +15,225 @@ TORCH_COMPILE_MODES = {None: None, "default": "default", "max-autotune-no-cudagr
 
 class LeggedRobotCfg(BaseConfig):
     class env:
-        num_envs = 4096
-        num_envs_cpu = 64  # used instead of num_envs when running on the CPU and --num_envs is not given
-        episode_length_s = 20.0  # episode length in seconds
+        num_envs = 4096  # parallel worlds (one robot each)
+        num_envs_cpu = 64  # worlds on the CPU when --num_envs is not given
+        episode_length_s = 20.0  # s; an episode ends (time-out, not a termination) after this long
 
     class observations:
-        # Names of _obs_<name> terms, concatenated in this order. The policy sees noisy values; the
-        # critic sees the same terms without noise, plus privileged ones such as "friction", "added_mass".
+        # terms of the actor's observation: _obs_<name> methods, concatenated in this order, with noise (noise.*)
         policy = ["base_lin_vel", "base_ang_vel", "projected_gravity", "commands", "dof_pos", "dof_vel", "actions"]
+        # terms of the critic's observation, without noise; may add privileged ones ("friction", "added_mass")
         critic = ["base_lin_vel", "base_ang_vel", "projected_gravity", "commands", "dof_pos", "dof_vel", "actions"]
 
     class terrain:
-        mesh_type = "plane"  # "plane" or "heightfield" (legged_lab.terrains: legged_gym's curriculum terrain)
-        static_friction = 1.0
-        # heightfield only:
-        horizontal_scale = 0.1  # m between grid vertices
-        border_size = 25.0  # m of flat ground around the tiles
-        base_depth = 1.0  # m of solid below the lowest point (MuJoCo hfield size[3])
-        seed = 0  # terrain generator seed
-        curriculum = True  # start at low levels and move up or down by the distance walked
-        max_init_terrain_level = 5  # starting curriculum level (0..this)
-        terrain_length = 8.0  # m, one tile along x (a difficulty level)
-        terrain_width = 8.0  # m, one tile along y (a terrain type)
-        num_rows = 10  # difficulty levels
-        num_cols = 20  # terrain types
-        # smooth slope, rough slope, stairs up, stairs down, discrete obstacles
+        mesh_type = "plane"  # "plane" or "heightfield" (legged_gym's curriculum terrain, legged_lab.terrains)
+        static_friction = 1.0  # friction coefficient of the ground (domain_rand.randomize_friction draws one per world)
+        horizontal_scale = 0.1  # heightfield: m between grid vertices
+        border_size = 25.0  # heightfield: m of flat ground around the tiles
+        base_depth = 1.0  # heightfield: m of solid below the lowest point (MuJoCo hfield size[3])
+        seed = 0  # heightfield: seed of the terrain generator
+        curriculum = True  # heightfield: start low, move a level up or down by the distance walked per episode
+        max_init_terrain_level = 5  # heightfield with curriculum: starting levels are 0..this
+        terrain_length = 8.0  # heightfield: m, one tile along x (tile rows are difficulty levels)
+        terrain_width = 8.0  # heightfield: m, one tile along y (tile columns are terrain types)
+        num_rows = 10  # heightfield: difficulty levels
+        num_cols = 20  # heightfield: terrain columns
+        # heightfield: shares of the columns: smooth slope, rough slope, stairs up, stairs down, discrete obstacles
         terrain_proportions = [0.1, 0.1, 0.35, 0.25, 0.2]
-        platform_size = 3.0  # m, flat square at every tile centre where robots spawn
-        spawn_xy_range = 1.0  # resets put the root at the tile origin + U(-range, range) in x and y
-        # Height scan points (base frame, rotated by yaw only): legged_gym's 17 x 11 grid.
+        platform_size = 3.0  # heightfield: m, side of the flat square at every tile centre where robots spawn
+        spawn_xy_range = 1.0  # heightfield: m; resets put the root at the tile origin + U(-range, range) in x and y
+        # m, x of the height-scan points (base frame, rotated by yaw only; legged_gym's 17 x 11 grid)
         measured_points_x = [-0.8, -0.7, -0.6, -0.5, -0.4, -0.3, -0.2, -0.1, 0.0,
                              0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8]
-        measured_points_y = [-0.5, -0.4, -0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
+        measured_points_y = [-0.5, -0.4, -0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5]  # m, y of the scan points
 
     class commands:
-        num_commands = 4  # lin_vel_x, lin_vel_y, ang_vel_yaw, heading (heading mode turns it into yaw rate)
-        resampling_time = 10.0  # seconds between command changes
-        heading_command = True  # compute the yaw-rate command from a heading error
-        heading_stiffness = 0.5  # yaw rate = stiffness * heading error
-        small_command_threshold = 0.2  # xy commands below this norm are set to zero (stand still)
+        num_commands = 4  # command columns: lin_vel_x, lin_vel_y, ang_vel_yaw, heading (0: no commands)
+        resampling_time = 10.0  # s between command resamplings
+        heading_command = True  # sample a heading and turn the heading error into the yaw-rate command
+        heading_stiffness = 0.5  # 1/s; yaw-rate command = stiffness * heading error, clipped to ranges.ang_vel_yaw
+        small_command_threshold = 0.2  # m/s; xy commands of a smaller norm are set to zero (stand still)
 
         class ranges:
-            lin_vel_x = [-1.0, 1.0]  # m/s
-            lin_vel_y = [-1.0, 1.0]  # m/s
-            ang_vel_yaw = [-1.0, 1.0]  # rad/s
-            heading = [-3.14159, 3.14159]
+            lin_vel_x = [-1.0, 1.0]  # m/s, [min, max] of the forward velocity command (base frame)
+            lin_vel_y = [-1.0, 1.0]  # m/s, [min, max] of the sideways velocity command
+            ang_vel_yaw = [-1.0, 1.0]  # rad/s, [min, max] of the yaw-rate command
+            heading = [-3.14159, 3.14159]  # rad, [min, max] of the heading command (heading_command only)
 
     class init_state:
-        pos = [0.0, 0.0, 1.0]  # x, y, z (m)
-        rot = [1.0, 0.0, 0.0, 0.0]  # w, x, y, z
-        lin_vel = [0.0, 0.0, 0.0]
-        ang_vel = [0.0, 0.0, 0.0]
-        default_joint_angles = {}  # joint-name substring -> angle (rad); unmatched joints get 0
-        random_orientation = False  # reset to a uniformly random orientation (non-legged robots)
-        joint_pos_scale_range = [0.5, 1.5]  # reset joint positions = default * U(range)
-        joint_pos_noise = 0.0  # plus U(-noise, noise) (rad), for joints whose default is 0
-        joint_vel_range = [0.0, 0.0]  # reset joint velocities U(range)
-        base_vel_range = [-0.5, 0.5]  # reset base linear and angular velocities U(range)
+        pos = [0.0, 0.0, 1.0]  # m, root position x, y, z at reset (on a heightfield: from the tile origin)
+        rot = [1.0, 0.0, 0.0, 0.0]  # root orientation at reset, quaternion w, x, y, z
+        lin_vel = [0.0, 0.0, 0.0]  # m/s, root linear velocity at reset (world frame), plus base_vel_range
+        ang_vel = [0.0, 0.0, 0.0]  # rad/s, root angular velocity at reset (base frame), plus base_vel_range
+        default_joint_angles = {}  # rad, joint-name substring -> default angle; unmatched joints get 0
+        random_orientation = False  # reset to a uniformly random orientation instead of rot (non-legged robots)
+        joint_pos_scale_range = [0.5, 1.5]  # reset joint positions = default angle * U(range)
+        joint_pos_noise = 0.0  # rad; plus U(-noise, noise) on every joint (for joints whose default is 0)
+        joint_vel_range = [0.0, 0.0]  # rad/s; reset joint velocities U(range)
+        base_vel_range = [-0.5, 0.5]  # m/s and rad/s; U(range) added to each root velocity component at reset
 
     class control:
-        control_type = "P"  # P: position targets, V: velocity targets, T: torques
-        stiffness = {}  # joint-name substring -> Kp (N m/rad, or N m s/rad for V)
-        damping = {}  # joint-name substring -> Kd
-        action_scale = 0.5  # target = action_scale * action (+ default angle for P)
-        decimation = 4  # physics steps per policy step
+        control_type = "P"  # "P": joint position targets, "V": joint velocity targets, "T": joint torques
+        stiffness = {}  # joint-name substring -> Kp: N m/rad (P) or N m s/rad (V)
+        damping = {}  # joint-name substring -> Kd: N m s/rad (P) or N m s^2/rad (V, on the velocity change)
+        action_scale = 0.5  # target = action_scale * action (+ default angle for P): rad, rad/s or N m
+        decimation = 4  # physics steps per policy step (policy dt = decimation * sim.dt)
 
     class asset:
-        file = ""  # .urdf or .urdf.xacro; {LEGGED_LAB_ROBOTS} expands to resources/robots
-        name = ""
-        xacro_args = {}
-        foot_name = "None"  # substring of the foot body names (contact, air time)
-        penalize_contacts_on = []
-        terminate_after_contacts_on = []
-        self_collisions = False
-        fix_base_link = False
-        armature = 0.0  # reflected rotor inertia added to every joint (kg m^2)
-        joint_damping = 0.0
-        joint_friction = 0.0
+        file = ""  # robot .urdf or .urdf.xacro; {LEGGED_LAB_ROBOTS} expands to resources/robots
+        name = ""  # MuJoCo model name; empty: the URDF's robot name
+        xacro_args = {}  # xacro argument name -> value, for a .xacro file
+        foot_name = "None"  # substring of the foot body names (feet_air_time, stumble, feet_contact_forces)
+        penalize_contacts_on = []  # body-name substrings whose contacts (> 0.1 N) the collision term counts
+        terminate_after_contacts_on = []  # body-name substrings whose contact (> 1 N) ends the episode
+        self_collisions = False  # robot geoms collide with each other too, not only with the ground
+        fix_base_link = False  # weld the root body to the world (no free joint)
+        armature = 0.0  # kg m^2, reflected rotor inertia added to every joint
+        joint_damping = 0.0  # N m s/rad, passive damping of every joint
+        joint_friction = 0.0  # N m, dry friction (MuJoCo frictionloss) of every joint
 
     class domain_rand:
-        randomize_friction = True
-        friction_range = [0.5, 1.25]
-        # False: the sampled value is the contact friction (MuJoCo). True: average it with the ground's
-        # friction as PhysX did in legged_gym (an ANYmal range [0, 1.5] then acts as [0.5, 1.25]).
+        randomize_friction = True  # draw one friction coefficient per world at start-up
+        friction_range = [0.5, 1.25]  # [min, max] of the drawn friction coefficient
+        # average the drawn value with the ground's static_friction, as PhysX did in legged_gym (False: use it as is)
         friction_average_with_ground = False
-        randomize_base_mass = False
-        added_mass_range = [-1.0, 1.0]  # kg
-        push_robots = True
-        push_interval_s = 15.0
-        max_push_vel_xy = 1.0  # m/s
+        randomize_base_mass = False  # add a random mass to each world's root body at start-up
+        added_mass_range = [-1.0, 1.0]  # kg, [min, max] of the added mass
+        push_robots = True  # set a random xy base velocity every push_interval_s
+        push_interval_s = 15.0  # s between pushes
+        max_push_vel_xy = 1.0  # m/s; a push sets the base's x and y velocity to U(-max, max)
 
     class rewards:
+        # weight of each _reward_<name> term per second (multiplied by the policy dt); 0 turns a term off
         class scales:
-            termination = -0.0
-            tracking_lin_vel = 1.0
-            tracking_ang_vel = 0.5
-            lin_vel_z = -2.0
-            ang_vel_xy = -0.05
-            orientation = -0.0
-            torques = -0.00001
-            dof_vel = -0.0
-            dof_acc = -2.5e-7
-            base_height = -0.0
-            feet_air_time = 1.0
-            collision = -1.0
-            stumble = -0.0
-            action_rate = -0.01
-            stand_still = -0.0
+            termination = -0.0  # 1 on a termination that is not a time-out (added after only_positive_rewards)
+            tracking_lin_vel = 1.0  # exp(-|xy velocity command - base xy velocity|^2 / tracking_sigma)
+            tracking_ang_vel = 0.5  # exp(-(yaw-rate command - base yaw rate)^2 / tracking_sigma)
+            lin_vel_z = -2.0  # (m/s)^2, base vertical velocity squared
+            ang_vel_xy = -0.05  # (rad/s)^2, base roll and pitch rates squared
+            orientation = -0.0  # squared x, y of the projected gravity (base tilt)
+            torques = -0.00001  # (N m)^2, sum of squared joint torques
+            dof_vel = -0.0  # (rad/s)^2, sum of squared joint velocities
+            dof_acc = -2.5e-7  # (rad/s^2)^2, sum of squared joint accelerations
+            base_height = -0.0  # m^2, (base height - base_height_target)^2
+            feet_air_time = 1.0  # s, sum of (air time - 0.5 s) paid at each touch-down, under a moving command
+            collision = -1.0  # number of penalize_contacts_on bodies in contact
+            stumble = -0.0  # 1 when a foot's horizontal contact force exceeds 5 times its vertical one
+            action_rate = -0.01  # sum of squared action changes between policy steps
+            stand_still = -0.0  # rad, sum of joint deviations from the defaults under a zero command
 
-        only_positive_rewards = True  # clip the summed reward at zero (avoids early termination seeking)
-        tracking_sigma = 0.25  # tracking reward = exp(-error^2 / sigma)
-        soft_dof_pos_limit = 1.0  # fraction of the URDF range beyond which dof_pos_limits penalizes
-        soft_dof_vel_limit = 1.0
-        soft_torque_limit = 1.0
-        base_height_target = 1.0
-        max_contact_force = 100.0  # N; feet_contact_forces penalizes the excess
+        only_positive_rewards = True  # clip each step's summed reward at zero (avoids early termination seeking)
+        tracking_sigma = 0.25  # (m/s)^2 and (rad/s)^2; tracking reward = exp(-error^2 / sigma)
+        soft_dof_pos_limit = 1.0  # share of each joint's URDF range (about its middle) beyond which dof_pos_limits pays
+        soft_dof_vel_limit = 1.0  # share of each joint's URDF velocity limit beyond which dof_vel_limits pays
+        soft_torque_limit = 1.0  # share of each joint's URDF effort limit beyond which torque_limits pays
+        base_height_target = 1.0  # m, base_height's target (on a heightfield: above the scanned ground)
+        max_contact_force = 100.0  # N; feet_contact_forces pays each foot's force beyond this
 
     class normalization:
         class obs_scales:
-            lin_vel = 2.0
-            ang_vel = 0.25
-            dof_pos = 1.0
-            dof_vel = 0.05
-            height_measurements = 5.0
+            lin_vel = 2.0  # multiplies the base linear velocity (m/s) and the xy velocity commands
+            ang_vel = 0.25  # multiplies the base angular velocity (rad/s) and the yaw-rate command
+            dof_pos = 1.0  # multiplies the joint positions minus the default angles (rad)
+            dof_vel = 0.05  # multiplies the joint velocities (rad/s)
+            height_measurements = 5.0  # multiplies the height scan (base height - 0.5 m - ground height, m)
 
-        clip_observations = 100.0
-        clip_actions = 100.0
+        clip_observations = 100.0  # observations are clipped to +-this, after scaling and noise
+        clip_actions = 100.0  # actions are clipped to +-this before action_scale
 
     class noise:
-        add_noise = True
+        add_noise = True  # add uniform noise to the actor's observations (the critic's stay clean)
         noise_level = 1.0  # multiplies every scale below
 
+        # amplitude of the uniform noise on each observation term, before its obs_scales factor
         class noise_scales:
-            dof_pos = 0.01
-            dof_vel = 1.5
-            lin_vel = 0.1
-            ang_vel = 0.2
-            gravity = 0.05
-            height_measurements = 0.1
+            dof_pos = 0.01  # rad
+            dof_vel = 1.5  # rad/s
+            lin_vel = 0.1  # m/s
+            ang_vel = 0.2  # rad/s
+            gravity = 0.05  # projected gravity (a unit vector)
+            height_measurements = 0.1  # m
 
     class viewer:
-        camera = "track"
+        camera = "track"  # camera of the videos (play.py, dof_test); "track" follows the robot
         camera_distance = 1.0  # scales the tracking camera's offset (1.0 suits a 0.5 m tall robot)
-        width = 640
-        height = 360
+        width = 640  # px, video width
+        height = 360  # px, video height
 
     class sim:
-        dt = 0.005
-        gravity = [0.0, 0.0, -9.81]
-        iterations = 10  # Newton solver iterations
-        ls_iterations = 20
-        # Newton stops when the cost improves by less than this (relative). MuJoCo's 1e-8 is below what
-        # float32 (the GPU solver) resolves, so a few worlds always ran all iterations.
+        dt = 0.005  # s, physics time step
+        gravity = [0.0, 0.0, -9.81]  # m/s^2
+        iterations = 10  # maximum Newton solver iterations per physics step
+        ls_iterations = 20  # maximum line-search iterations per Newton iteration
+        # Newton stops when the cost improves by less than this (relative); MuJoCo's value, finer than float32 (GPU)
         tolerance = 1e-8
-        ls_tolerance = 0.01
-        # Elliptic cones with impratio 10 keep standing feet from creeping (MuJoCo's soft contacts
-        # let pyramidal/impratio-1 friction slip slowly: a standing ANYmal splayed 0.35 rad in 4 s).
-        cone = "elliptic"  # or "pyramidal"
-        impratio = 10.0
-        # "implicitfast" (MuJoCo's recommendation) or "euler". Without joint damping or velocity-dependent
-        # actuators (plain motors, as here) their velocity updates agree, but implicitfast still computes the
-        # velocity derivatives and factors the mass matrix again, and treats a free body's gyroscopic term
-        # implicitly (MuJoCo Warp); euler skips that work: 2-3 % faster physics (anymal_flat and cubebot use it;
-        # docs/performance.md, session 8).
+        ls_tolerance = 0.01  # relative tolerance of the line search
+        cone = "elliptic"  # friction cone, or "pyramidal"; elliptic with impratio 10 keeps standing feet from creeping
+        impratio = 10.0  # frictional-to-normal impedance ratio (MuJoCo); above 1 makes friction stiffer
+        # "implicitfast" (MuJoCo's recommendation) or "euler": alike without joint damping, 2-3 % faster physics
         integrator = "implicitfast"
-        nconmax = 0  # contacts per world; 0 = sized from the model
-        njmax = 0  # constraint rows per world; 0 = sized from the model
-        use_cuda_graph = True
-        # Capture the whole env step (physics and the torch work around it) as one CUDA graph instead of
-        # only the physics (CUDA only). Matches the eager step (tests/test_graph_step.py); session 4's
-        # full trainings used it (ANYmal 300 its, CubeBot 610 its on an H100: docs/results.md).
-        capture_env_step = True
-        overflow_check_interval = 500  # steps between host-side checks of contact buffer overflow
+        nconmax = 0  # contacts per world; 0: sized from the model
+        njmax = 0  # constraint rows per world; 0: sized from the model
+        use_cuda_graph = True  # CUDA: replay each control step (decimation physics steps) and reset as CUDA graphs
+        capture_env_step = True  # CUDA: capture the whole env step (physics and torch work) as one CUDA graph
+        overflow_check_interval = 500  # env steps between host checks of contact overflow and non-finite values
 
 
 class LeggedRobotCfgPPO(BaseConfig):
-    seed = 1
+    seed = 1  # seed of Python's, numpy's and torch's generators when the env is made (--seed)
 
     class runner:
-        num_steps_per_env = 24
-        max_iterations = 1500
-        save_interval = 50
-        experiment_name = "test"
-        run_name = ""
-        resume = False
-        load_run = "-1"  # -1: newest run
-        checkpoint = -1  # -1: newest checkpoint
-        logger = "tensorboard"
-        # rsl-rl's NaN check after every step costs four host round trips per step; the env checks its
-        # rewards and observations every sim.overflow_check_interval steps instead (ValueError).
+        num_steps_per_env = 24  # env steps per world per iteration (rollout length)
+        max_iterations = 1500  # PPO iterations of scripts/train.py
+        save_interval = 50  # iterations between checkpoints (model_<iteration>.pt)
+        experiment_name = "test"  # folder under the log root (logs/) holding this task's runs
+        run_name = ""  # suffix of the run folder (<date>_<time>_<run_name>)
+        resume = False  # load a checkpoint (load_run, checkpoint) before training
+        load_run = "-1"  # run folder to load: its name or path; -1: the newest with a checkpoint
+        checkpoint = -1  # iteration of the model_<iteration>.pt to load; -1: the newest
+        logger = "tensorboard"  # rsl-rl's log writer: "tensorboard", "wandb" or "neptune"
+        # rsl-rl's NaN check of every step (four host round trips); the env checks every sim.overflow_check_interval
         check_for_nan = False
-        # torch.compile mode for the actor's and critic's MLPs ("default", "max-autotune-no-cudagraphs"),
-        # None: eager. Fewer kernel launches in the launch-bound PPO update; compiling takes a while.
+        # torch.compile mode of the actor's and critic's MLPs: None (eager), "default", "max-autotune-no-cudagraphs"
         torch_compile_mode = None
 
     class obs_groups:
-        actor = ["policy"]
-        critic = ["critic"]
+        actor = ["policy"]  # observation groups (keys of the env's observation dict) the actor sees
+        critic = ["critic"]  # observation groups the critic sees
 
     class actor:
-        class_name = "MLPModel"
-        hidden_dims = [512, 256, 128]
-        activation = "elu"
-        obs_normalization = False
+        class_name = "MLPModel"  # rsl-rl model class of the policy
+        hidden_dims = [512, 256, 128]  # units of each hidden layer
+        activation = "elu"  # activation of the hidden layers (rsl-rl's names)
+        obs_normalization = False  # normalize observations by running mean and std (rsl-rl EmpiricalNormalization)
 
         class distribution_cfg:
-            class_name = "GaussianDistribution"
-            init_std = 1.0
-            std_type = "scalar"
+            class_name = "GaussianDistribution"  # rsl-rl distribution of the actions
+            init_std = 1.0  # initial action standard deviation (action units)
+            std_type = "scalar"  # "scalar": learn the std itself; "log": learn its logarithm
 
     class critic:
-        class_name = "MLPModel"
-        hidden_dims = [512, 256, 128]
-        activation = "elu"
-        obs_normalization = False
+        class_name = "MLPModel"  # rsl-rl model class of the value function
+        hidden_dims = [512, 256, 128]  # units of each hidden layer
+        activation = "elu"  # activation of the hidden layers
+        obs_normalization = False  # normalize observations by running mean and std
 
     class algorithm:
-        # rsl-rl's PPO without its host reads per env step and per mini-batch (same update arithmetic;
-        # "PPO" selects rsl-rl's own).
+        # SyncFreePPO: rsl-rl's PPO update without host reads per env step and mini-batch; "PPO": rsl-rl's own
         class_name = SYNC_FREE_PPO
-        # SyncFreePPO on CUDA: run each mini-batch step as one CUDA graph replay. Matches the eager
-        # update on a GPU (tests/test_graph_step.py); anymal_flat and cubebot train with it (docs/results.md);
-        # off here for tasks not yet trained with it.
-        capture_update = False
-        value_loss_coef = 1.0
-        use_clipped_value_loss = True
-        clip_param = 0.2
-        entropy_coef = 0.01
-        num_learning_epochs = 5
-        num_mini_batches = 4
-        learning_rate = 1.0e-3
-        schedule = "adaptive"
-        gamma = 0.99
-        lam = 0.95
-        desired_kl = 0.01
-        max_grad_norm = 1.0
+        capture_update = False  # SyncFreePPO on CUDA: run each mini-batch step as one CUDA graph replay
+        value_loss_coef = 1.0  # weight of the value loss
+        use_clipped_value_loss = True  # clip the value prediction to +-clip_param around the rollout's value
+        clip_param = 0.2  # PPO's clip of the probability ratio to 1 +- this
+        entropy_coef = 0.01  # weight of the entropy bonus
+        num_learning_epochs = 5  # passes over the rollout per update
+        num_mini_batches = 4  # mini-batches per pass
+        learning_rate = 1.0e-3  # Adam's initial learning rate
+        schedule = "adaptive"  # "adaptive": divide or multiply the learning rate by 1.5 to hold desired_kl; "fixed"
+        gamma = 0.99  # discount factor per policy step
+        lam = 0.95  # GAE lambda
+        desired_kl = 0.01  # target KL divergence per mini-batch of the adaptive schedule
+        max_grad_norm = 1.0  # clip of the gradient norm (actor and critic each)
 
 
 def train_cfg_to_rsl_rl(train_cfg: LeggedRobotCfgPPO) -> dict:
