@@ -17,8 +17,8 @@ from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
 def train(args) -> None:
     env_cfg, train_cfg = registry.get_cfgs(args.task)
     info = distributed.rank_info() if args.distributed else distributed.RankInfo()
+    registry.update_cfgs_from_args(env_cfg, train_cfg, args)  # --seed and --set train.seed=N alike
     distributed.configure(args, train_cfg, info)
-    registry.update_cfgs_from_args(env_cfg, train_cfg, args)
     device = args.device or registry.default_device()
     args.device = device
     if device == "cpu":
@@ -27,7 +27,7 @@ def train(args) -> None:
     print(f"task {registry.resolve_name(args.task)}: {env_cfg.env.num_envs} envs on {device}"
           + (f", rank {info.rank} of {info.world_size}" if info.world_size > 1 else ""))
     start = time.time()
-    env, _ = registry.make_env(args.task, args, env_cfg=env_cfg)
+    env, _ = registry.make_env(args.task, args, env_cfg=env_cfg, seed=train_cfg.seed)
     runner, train_cfg, log_dir = registry.make_alg_runner(env, args.task, args, train_cfg=train_cfg,
                                                           write_logs=info.is_main)
     if log_dir is not None:

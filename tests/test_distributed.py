@@ -23,15 +23,16 @@ def test_rank_info_reads_torchrun_environment():
 
 
 def test_each_rank_gets_its_gpu_and_its_own_seed():
-    _, train_cfg = registry.get_cfgs("anymal_flat")
     seeds, devices = [], []
     for rank in range(3):
+        env_cfg, train_cfg = registry.get_cfgs("anymal_flat")
         args = _args(seed=10)
+        registry.update_cfgs_from_args(env_cfg, train_cfg, args)
         info = distributed.RankInfo(world_size=3, rank=rank, local_rank=rank)
         distributed.configure(args, train_cfg, info)
-        seeds.append(args.seed)
+        seeds.append(train_cfg.seed)
         devices.append(args.device)
-    assert seeds == [10, 11, 12] and train_cfg.seed == 12
+    assert seeds == [10, 11, 12]
     assert devices == ["cuda:0", "cuda:1", "cuda:2"]
     args = _args()
     distributed.configure(args, train_cfg, distributed.RankInfo())

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -173,3 +174,23 @@ def test_a_cpu_training_repeats_exactly_for_its_seed():
     first, again, other = trained_actor(5), trained_actor(5), trained_actor(6)
     assert all(torch.equal(first[k], again[k]) for k in first)
     assert any(not torch.equal(first[k], other[k]) for k in first)
+
+
+def test_the_run_seed_comes_from_seed_or_set_alike(monkeypatch):
+    """make_env seeds with the run's seed: --seed and --set train.seed=N are the same override."""
+    seeded = []
+
+    class Seeded(Exception):
+        pass
+
+    def record(seed):
+        seeded.append(seed)
+        raise Seeded  # stop before building the env
+
+    monkeypatch.setattr(registry, "set_seed", record)
+    for args in (SimpleNamespace(device="cpu", seed=None, set=["train.seed=5"]),
+                 SimpleNamespace(device="cpu", seed=5, set=[]),
+                 SimpleNamespace(device="cpu", seed=None, set=[])):
+        with pytest.raises(Seeded):
+            registry.make_env("anymal_flat", args)
+    assert seeded == [5, 5, registry.get_cfgs("anymal_flat")[1].seed]

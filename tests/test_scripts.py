@@ -39,7 +39,7 @@ def test_training_writes_checkpoints_and_configs(trained_run):
     assert (trained_run / "env_cfg.json").is_file() and (trained_run / "train_cfg.json").is_file()
     assert list(trained_run.glob("events.out.tfevents.*"))
     saved = (trained_run / "train_cfg.json").read_text()
-    assert '"task": "anymal_flat"' in saved and '"seed": 3' in saved
+    assert '"task": "anymal_flat"' in saved and '"seed": 3' in saved and '"device": "cpu"' in saved
 
 
 def test_play_loads_exports_records_and_torchscript_matches_actor(trained_run):

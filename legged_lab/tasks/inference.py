@@ -48,7 +48,7 @@ def load_trained(args, prepare_env_cfg: Callable | None = None, keep_training_ai
                                      f"pass --task={trained_for}")
     if prepare_env_cfg is not None:
         prepare_env_cfg(env_cfg)
-    env, _ = registry.make_env(args.task, args, env_cfg=env_cfg)
+    env, _ = registry.make_env(args.task, args, env_cfg=env_cfg, seed=train_cfg.seed)
     runner, _, _ = registry.make_alg_runner(env, args.task, args, train_cfg=train_cfg, write_logs=False)
     registry.load_checkpoint(runner, path)
     policy = runner.get_inference_policy(str(env.device))

@@ -126,15 +126,20 @@ def update_cfgs_from_args(env_cfg, train_cfg, args) -> None:
     apply_overrides(env_cfg, train_cfg, getattr(args, "set", None) or [])
 
 
-def make_env(name: str, args=None, env_cfg=None):
-    """Create the task's environment. Returns (env, env_cfg)."""
+def make_env(name: str, args=None, env_cfg=None, seed: int | None = None):
+    """Create the task's environment, with every random generator seeded first. Returns (env, env_cfg).
+
+    ``seed`` defaults to the run's: the train config's seed after ``args`` (``--seed``, ``--set train.seed``)
+    when the configs are built here, else ``args.seed`` or the task's registered seed."""
     spec = get_task(name)
     if env_cfg is None:
         env_cfg, train_cfg = get_cfgs(name)
         if args is not None:
             update_cfgs_from_args(env_cfg, train_cfg, args)
+        seed = train_cfg.seed if seed is None else seed
     device = (getattr(args, "device", None) if args is not None else None) or default_device()
-    seed = getattr(args, "seed", None) if args is not None else None
+    if seed is None:
+        seed = getattr(args, "seed", None) if args is not None else None
     set_seed(seed if seed is not None else spec.train_cfg.seed)
     env = spec.env_class(cfg=env_cfg, device=device, headless=getattr(args, "headless", True))
     return env, env_cfg
@@ -180,11 +185,13 @@ def get_load_path(root: Path, load_run: str = "-1", checkpoint: int = -1) -> Pat
     return path
 
 
-def save_configs(log_dir: Path, task: str, env_cfg, train_cfg) -> None:
+def save_configs(log_dir: Path, task: str, env_cfg, train_cfg, device: str) -> None:
+    """The resolved configs of a run, with its task and device (the CUDA-only switches do nothing on a CPU)."""
     log_dir.mkdir(parents=True, exist_ok=True)
     (log_dir / "env_cfg.json").write_text(json.dumps(class_to_dict(env_cfg), indent=2, default=str))
     train = class_to_dict(train_cfg)
     train["task"] = task
+    train["device"] = device
     (log_dir / "train_cfg.json").write_text(json.dumps(train, indent=2, default=str))
 
 
@@ -218,7 +225,7 @@ def make_alg_runner(env, name: str, args=None, train_cfg: LeggedRobotCfgPPO | No
         while log_dir.exists():  # never write into an existing run
             log_dir = log_dir.with_name(f"{log_dir.name.split('__')[0]}__{suffix}")
             suffix += 1
-        save_configs(log_dir, resolve_name(name), env.cfg, train_cfg)
+        save_configs(log_dir, resolve_name(name), env.cfg, train_cfg, str(env.device))
     runner = OnPolicyRunner(env, rsl_rl_cfg, str(log_dir) if log_dir else None,
                             device=str(env.device))
     defer_episode_bookkeeping(runner.logger)

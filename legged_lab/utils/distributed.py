@@ -33,9 +33,8 @@ def rank_info(environ=None) -> RankInfo:
 
 
 def configure(args, train_cfg, info: RankInfo) -> None:
-    """Bind this process to its GPU and give it its own seed."""
+    """Bind this process to its GPU and give it its own seed: the run's seed (after --seed and --set) plus
+    its rank."""
     if info.world_size > 1:
         args.device = info.device
-    base_seed = args.seed if args.seed is not None else train_cfg.seed
-    args.seed = base_seed + info.rank
-    train_cfg.seed = args.seed
+    train_cfg.seed += info.rank
