@@ -233,3 +233,17 @@ def test_set_by_path_into_dict_rejects_unknown_entry(cfgs):
     with pytest.raises(ConfigError):
         set_by_path(env_cfg, "control.stiffness.ANKLE", 1.0)
     assert "ANKLE" not in env_cfg.control.stiffness
+
+
+@pytest.mark.parametrize("key, value", [("algorithm.schedule", "adaptve"), ("actor.activation", "elu6"),
+                                        ("critic.activation", "ReLU"), ("runner.logger", "tensorbord"),
+                                        ("actor.distribution_cfg.std_type", "exp"),
+                                        ("runner.torch_compile_mode", "reduce-overhead")])
+def test_train_choices_rsl_rl_would_reject_or_ignore_are_one_config_error(cfgs, key, value):
+    from legged_lab.envs.base.legged_robot_config import train_cfg_to_rsl_rl
+
+    env_cfg, train_cfg = cfgs
+    train_cfg_to_rsl_rl(train_cfg)  # the defaults pass
+    apply_overrides(env_cfg, train_cfg, [f"{key}={value}"])
+    with pytest.raises(ConfigError, match=rf"unknown {key} '{value}'; use one of \["):
+        train_cfg_to_rsl_rl(train_cfg)

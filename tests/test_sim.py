@@ -322,6 +322,7 @@ def test_unknown_simulator_option_is_one_clear_error():
     from legged_lab.envs.base.legged_robot import LeggedRobot
     from legged_lab.utils.config import ConfigError
 
-    for key, value in (("sim.integrator", "rk5"), ("sim.cone", "pyramid"), ("control.control_type", "Q")):
+    for key, value in (("sim.integrator", "rk5"), ("sim.cone", "pyramid"), ("control.control_type", "Q"),
+                       ("terrain.mesh_type", "trimesh")):
         with pytest.raises(ConfigError, match=rf"unknown {key} '{value}'; use one of \["):
             LeggedRobot(anymal_cfg(1, **{key.replace(".", "__"): value}), device="cpu")

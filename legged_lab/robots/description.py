@@ -108,7 +108,7 @@ def _urdf_to_spec(urdf: str, source: str) -> mujoco.MjSpec:
 
 CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
 INTEGRATORS = {"implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST, "euler": mujoco.mjtIntegrator.mjINT_EULER}
-MESH_TYPES = {"plane": "plane", "heightfield": "heightfield"}
+MESH_TYPES = ("plane", "heightfield")
 
 
 def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -> RobotModel:

@@ -174,11 +174,12 @@ def set_by_path(root: Any, path: str, value: Any) -> None:
                 _raise_unknown(root, path)
 
 
-def choice(key: str, value: Any, choices: dict) -> Any:
-    """choices[value] for the config field ``key``; a ConfigError naming the valid values otherwise."""
+def choice(key: str, value: Any, choices: dict | tuple) -> Any:
+    """``value`` checked against the valid values of the config field ``key`` (a ConfigError naming them
+    otherwise); for a dict of choices, what ``value`` maps to."""
     if value not in choices:
         raise ConfigError(f"unknown {key} {value!r}; use one of {list(choices)}")
-    return choices[value]
+    return choices[value] if isinstance(choices, dict) else value
 
 
 def _raise_unknown(root: Any, path: str) -> None:

@@ -9,8 +9,15 @@ from __future__ import annotations
 from legged_lab.utils.config import BaseConfig, ConfigError, choice
 
 SYNC_FREE_PPO = "legged_lab.algorithms.ppo:SyncFreePPO"
-# torch.compile modes rsl-rl accepts (its CUDA-graph modes clash with the actor/critic call pattern).
-TORCH_COMPILE_MODES = {None: None, "default": "default", "max-autotune-no-cudagraphs": "max-autotune-no-cudagraphs"}
+# Values rsl-rl accepts, checked here so that a typo is one error line (rsl-rl would raise deep inside, or,
+# for the schedule, silently train with a fixed learning rate). Its torch.compile modes that use CUDA graphs
+# clash with the actor/critic call pattern.
+TORCH_COMPILE_MODES = (None, "default", "max-autotune-no-cudagraphs")
+LOGGERS = ("tensorboard", "wandb", "neptune")
+SCHEDULES = ("adaptive", "fixed")
+ACTIVATIONS = ("elu", "selu", "relu", "crelu", "lrelu", "tanh", "sigmoid", "softplus", "gelu", "swish", "mish",
+               "identity")
+STD_TYPES = ("scalar", "log")
 
 
 class LeggedRobotCfg(BaseConfig):
@@ -241,6 +248,11 @@ def train_cfg_to_rsl_rl(train_cfg: LeggedRobotCfgPPO) -> dict:
     d = train_cfg.to_dict()
     runner = d.pop("runner")
     algorithm = dict(d["algorithm"])
+    choice("algorithm.schedule", algorithm.get("schedule"), SCHEDULES)
+    for model in ("actor", "critic"):
+        choice(f"{model}.activation", d[model].get("activation"), ACTIVATIONS)
+        if "distribution_cfg" in d[model]:
+            choice(f"{model}.distribution_cfg.std_type", d[model]["distribution_cfg"].get("std_type"), STD_TYPES)
     if not algorithm.get("capture_update"):
         algorithm.pop("capture_update", None)  # only SyncFreePPO takes it; rsl-rl's PPO rejects unknown keys
     elif not str(algorithm["class_name"]).endswith("SyncFreePPO"):
@@ -252,7 +264,7 @@ def train_cfg_to_rsl_rl(train_cfg: LeggedRobotCfgPPO) -> dict:
         "save_interval": runner["save_interval"],
         "experiment_name": runner["experiment_name"],
         "run_name": runner["run_name"],
-        "logger": runner["logger"],
+        "logger": choice("runner.logger", runner["logger"], LOGGERS),
         "check_for_nan": runner["check_for_nan"],
         "torch_compile_mode": choice("runner.torch_compile_mode", runner["torch_compile_mode"], TORCH_COMPILE_MODES),
         "seed": d["seed"],
