@@ -67,7 +67,7 @@ class AnymalCFlatCfgPPO(LeggedRobotCfgPPO):
         hidden_dims = [128, 64, 32]  # legged_gym's flat-task networks
 
         class distribution_cfg(LeggedRobotCfgPPO.actor.distribution_cfg):
-            # legged_gym's 1.0 leaves some seeds unable to stand; 0.5 learns in ten runs of ten (docs/results.md)
+            # legged_gym's 1.0 leaves some runs unable to stand; 0.5 learns in ten runs of ten (docs/results.md)
             init_std = 0.5
 
     class critic(LeggedRobotCfgPPO.critic):
