@@ -1,7 +1,8 @@
 """Task registry: a task name pairs an env class with an env config and a PPO config.
 
 Built-in tasks are registered by the modules of the top-level ``configs`` package; a user's own
-robot file registers its tasks the same way and is loaded with ``--config_file my_robot.py``.
+robot file registers its tasks the same way and is loaded with ``--config_file my_robot.py`` (after
+the built-ins, so that a name it takes twice is an error, not silently replaced).
 """
 
 from __future__ import annotations
@@ -38,19 +39,32 @@ class TaskSpec:
     env_class: type
     env_cfg: object
     train_cfg: object
+    config_file: Path | None = None  # the user's file that registered it (None: built in)
 
 
 _TASKS: dict[str, TaskSpec] = {}
 _ALIASES: dict[str, str] = {}
 _BUILTINS_LOADED = False
+_LOADED_FILES: set[Path] = set()
+_loading_file: Path | None = None  # the user's config file being imported, if any
 
 
-def register(name: str, env_class: type, env_cfg, train_cfg, aliases: tuple[str, ...] = ()) -> None:
-    """Register a task. ``env_cfg``/``train_cfg`` may be config classes or instances."""
+def register(name: str, env_class: type, env_cfg, train_cfg, aliases: tuple[str, ...] = (),
+             override: bool = False) -> None:
+    """Register a task. ``env_cfg``/``train_cfg`` may be config classes or instances. A name (or alias)
+    already taken is a TaskError unless ``override=True``, which replaces that task."""
+    _load_builtins()  # first, so that a name a user's file takes again is a clash, not silently replaced
+    for taken in (name, *aliases):
+        if (taken in _TASKS or taken in _ALIASES) and not override:
+            owner = _TASKS[_ALIASES.get(taken, taken)].config_file
+            raise TaskError(f"task '{taken}' is already registered (by {owner or 'the built-in configs'}); "
+                            f"to replace it, pass register('{taken}', ..., override=True)")
     env_cfg = env_cfg() if isinstance(env_cfg, type) else env_cfg
     train_cfg = train_cfg() if isinstance(train_cfg, type) else train_cfg
-    _TASKS[name] = TaskSpec(name, env_class, env_cfg, train_cfg)
+    _ALIASES.pop(name, None)
+    _TASKS[name] = TaskSpec(name, env_class, env_cfg, train_cfg, _loading_file)
     for alias in aliases:
+        _TASKS.pop(alias, None)
         _ALIASES[alias] = name
 
 
@@ -62,17 +76,28 @@ def _load_builtins() -> None:
 
 
 def load_config_file(path: str | os.PathLike) -> None:
-    """Import a user's Python file that calls ``register(...)`` (a robot outside the package)."""
+    """Import a user's Python file that calls ``register(...)`` (a robot outside the package), after the
+    built-in tasks. A file already loaded is not imported again."""
+    global _loading_file
+    _load_builtins()
     path = Path(path).expanduser().resolve()
     if not path.is_file():
         raise TaskError(f"config file not found: {path} (pass --config_file path/to/my_robot.py)")
+    if path in _LOADED_FILES:
+        return
     spec = importlib.util.spec_from_file_location(f"legged_lab_user_{path.stem}", path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module
+    outer, _loading_file = _loading_file, path
     try:
         spec.loader.exec_module(module)
+    except UserError as exc:
+        raise TaskError(f"config file {path}: {exc}") from exc
     except Exception as exc:
         raise TaskError(f"config file {path} failed to import: {type(exc).__name__}: {exc}") from exc
+    finally:
+        _loading_file = outer
+    _LOADED_FILES.add(path)
 
 
 def task_names() -> list[str]:
