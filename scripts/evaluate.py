@@ -3,7 +3,8 @@
     python scripts/evaluate.py --task=cubebot --load_run <run> --episodes 1000
 
 Prints per-term episode reward sums and the task's metrics (mean, std) and writes them as
-evaluation_<checkpoint>.csv / .json into the run's folder.
+evaluation_<checkpoint>.csv / .json into the run's folder. A task registered by a file of your own
+needs no --config_file: the run recorded that file.
 """
 
 from __future__ import annotations

@@ -2,6 +2,9 @@
 
     python scripts/play.py --task=anymal_flat                 # newest run, newest checkpoint
     python scripts/play.py --task=cubebot --load_run <run> --checkpoint 500
+    python scripts/play.py --task=my_robot        # a task of your own file: the run recorded the file
+
+"Newest" is by time: the run whose newest checkpoint was written last, and its highest iteration.
 
 Writes into the run's folder: exported/policy.pt (TorchScript), exported/policy.onnx,
 videos/play_<it>.mp4 (+ a PNG frame) and plots/play_<it>.png.

@@ -24,7 +24,10 @@ class TrainedPolicy:
 
 def judged_cfgs(args, keep_training_aids: bool = False):
     """The task's env and train configs as play and evaluation use them: without the training aids its
-    env class names (``without_training_aids``), then the command line's flags and ``--set`` (which win)."""
+    env class names (``without_training_aids``), then the command line's flags and ``--set`` (which win).
+    A task no loaded file registers is looked up in the runs, which record the config file that registered it."""
+    registry.load_task_file_of_run(args.task, getattr(args, "log_root", None), getattr(args, "experiment_name", None),
+                                   getattr(args, "load_run", None))
     env_cfg, train_cfg = registry.get_cfgs(args.task)
     if not keep_training_aids:
         registry.get_task(args.task).env_class.without_training_aids(env_cfg)

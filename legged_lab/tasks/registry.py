@@ -2,7 +2,8 @@
 
 Built-in tasks are registered by the modules of the top-level ``configs`` package; a user's own
 robot file registers its tasks the same way and is loaded with ``--config_file my_robot.py`` (after
-the built-ins, so that a name it takes twice is an error, not silently replaced).
+the built-ins, so that a name it takes twice is an error, not silently replaced). A run records the
+file that registered its task, so that play and evaluation find a user's task from its run.
 """
 
 from __future__ import annotations
@@ -100,6 +101,36 @@ def load_config_file(path: str | os.PathLike) -> None:
     _LOADED_FILES.add(path)
 
 
+def load_task_file_of_run(task: str, log_root: str | os.PathLike | None = None, experiment_name: str | None = None,
+                          load_run: str | None = None) -> None:
+    """For a task that no loaded file registers, load the config file its run recorded (the newest run
+    trained for it, or ``load_run``). TaskError if that file is gone; nothing if no run names the task."""
+    _load_builtins()
+    if _ALIASES.get(task, task) in _TASKS:
+        return
+    root = Path(log_root or DEFAULT_LOG_ROOT)
+    experiments = [root / experiment_name] if experiment_name else (
+        [p for p in root.iterdir() if p.is_dir()] if root.is_dir() else [])
+    recorded = []
+    for run in (r for experiment in experiments if experiment.is_dir() for r in experiment.iterdir()):
+        if load_run not in (None, "-1") and run.name != Path(str(load_run)).name:
+            continue
+        try:
+            saved = json.loads((run / "train_cfg.json").read_text())
+        except (OSError, ValueError):
+            continue
+        if isinstance(saved, dict) and saved.get("task") == task and saved.get("config_file"):
+            recorded.append(((run / "train_cfg.json").stat().st_mtime, run, Path(saved["config_file"])))
+    if not recorded:
+        return
+    _, run, config_file = max(recorded)
+    if not config_file.is_file():
+        raise TaskError(f"unknown task '{task}': run {run} was trained with it from {config_file}, which is gone; "
+                        "pass --config_file path/to/the/file.py")
+    print(f"task '{task}': loading {config_file}, which run {run.name} was trained with")
+    load_config_file(config_file)
+
+
 def task_names() -> list[str]:
     _load_builtins()
     return sorted(_TASKS)
@@ -184,22 +215,29 @@ def experiment_dir(train_cfg, log_root: str | os.PathLike | None = None) -> Path
     return Path(log_root or DEFAULT_LOG_ROOT) / train_cfg.runner.experiment_name
 
 
+def checkpoints(run: Path) -> list[Path]:
+    """A run's model_<iteration>.pt files, by iteration."""
+    return sorted((p for p in run.glob("model_*.pt") if re.fullmatch(r"model_\d+\.pt", p.name)),
+                  key=lambda p: int(p.stem.split("_")[1]))
+
+
 def get_load_path(root: Path, load_run: str = "-1", checkpoint: int = -1) -> Path:
-    """Path of a checkpoint: ``load_run`` -1 is the newest run folder, ``checkpoint`` -1 the newest model."""
+    """Path of a checkpoint: ``load_run`` -1 is the run whose newest checkpoint was written last, ``checkpoint``
+    -1 the run's highest iteration."""
     if not root.is_dir():
         raise TaskError(f"no runs in {root}: train first (scripts/train.py --task=...), or pass --log_root")
     if str(load_run) == "-1":
-        runs = sorted(p for p in root.iterdir() if p.is_dir() and any(p.glob("model_*.pt")))
-        if not runs:
+        written = [(max(p.stat().st_mtime for p in models), run.name, run)
+                   for run in root.iterdir() if run.is_dir() and (models := checkpoints(run))]
+        if not written:
             raise TaskError(f"no run with a checkpoint in {root}: train first, or pass --load_run")
-        run = runs[-1]
+        run = max(written)[2]
     else:
         run = Path(load_run) if Path(load_run).is_dir() else root / str(load_run)
         if not run.is_dir():
             available = sorted(p.name for p in root.iterdir() if p.is_dir())
             raise TaskError(f"run '{load_run}' not found in {root}; available runs: {', '.join(available) or 'none'}")
-    models = sorted((p for p in run.glob("model_*.pt") if re.fullmatch(r"model_\d+\.pt", p.name)),
-                    key=lambda p: int(p.stem.split("_")[1]))
+    models = checkpoints(run)
     if not models:
         raise TaskError(f"run {run} has no model_*.pt checkpoint")
     if int(checkpoint) == -1:
@@ -211,11 +249,14 @@ def get_load_path(root: Path, load_run: str = "-1", checkpoint: int = -1) -> Pat
 
 
 def save_configs(log_dir: Path, task: str, env_cfg, train_cfg, device: str) -> None:
-    """The resolved configs of a run, with its task and device (the CUDA-only switches do nothing on a CPU)."""
+    """The resolved configs of a run, with its task, the user's config file that registered it and its device (the
+    CUDA-only switches do nothing on a CPU)."""
     log_dir.mkdir(parents=True, exist_ok=True)
     (log_dir / "env_cfg.json").write_text(json.dumps(class_to_dict(env_cfg), indent=2, default=str))
     train = class_to_dict(train_cfg)
     train["task"] = task
+    config_file = get_task(task).config_file
+    train["config_file"] = str(config_file) if config_file else None
     train["device"] = device
     (log_dir / "train_cfg.json").write_text(json.dumps(train, indent=2, default=str))
 
