@@ -7,6 +7,7 @@ import sys
 from collections.abc import Callable
 
 from legged_lab.utils.errors import UserError
+from legged_lab.utils.validation import check_device
 
 
 def build_parser(description: str, default_task: str = "anymal_flat") -> argparse.ArgumentParser:
@@ -40,8 +41,8 @@ def parse_args(parser: argparse.ArgumentParser, argv=None) -> argparse.Namespace
     if args.list_tasks:
         print("\n".join(registry.task_names()))
         sys.exit(0)
-    if args.device is not None and not (args.device == "cpu" or args.device.startswith("cuda")):
-        fail(f"unknown device '{args.device}'; use cpu, cuda or cuda:N")
+    if args.device is not None:
+        run_or_exit(lambda: check_device(args.device))
     return args
 
 

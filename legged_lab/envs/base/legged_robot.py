@@ -17,13 +17,14 @@ import torch
 from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
-from legged_lab.envs.base.legged_robot_config import LeggedRobotCfg
+from legged_lab.envs.base.legged_robot_config import ENV_RULES, LeggedRobotCfg
 from legged_lab.robots.description import build_robot
 from legged_lab.sim.simulator import Simulator
 from legged_lab.terrains import HeightLookup
 from legged_lab.utils.config import ConfigError, class_to_dict
 from legged_lab.utils.errors import GraphCaptureError
 from legged_lab.utils.math import quat_rotate, quat_rotate_inverse, random_quat, wrap_to_pi, yaw_from_quat
+from legged_lab.utils.validation import check_device, check_values
 
 
 def _match_by_name(names: list[str], table: dict, what: str, required: bool) -> np.ndarray:
@@ -47,7 +48,12 @@ def _bodies_matching(body_names: list[str], patterns: list[str]) -> list[int]:
 class LeggedRobot(VecEnv):
     """Batched legged robot with PD control, velocity commands and legged_gym's reward terms."""
 
+    # (field, allowed values) of the config, checked before anything is built; a subclass adds its fields' rules
+    config_rules = ENV_RULES
+
     def __init__(self, cfg: LeggedRobotCfg, device: str = "cpu", headless: bool = True) -> None:
+        check_device(device)
+        check_values(cfg, self.config_rules)
         self.cfg = cfg
         self.headless = headless
         self.device = torch.device(device if device != "cuda" else "cuda:0")

@@ -7,6 +7,22 @@ A robot subclasses both and overrides a few fields (see ``configs/anymal_c.py``)
 from __future__ import annotations
 
 from legged_lab.utils.config import BaseConfig, ConfigError, choice
+from legged_lab.utils.validation import (
+    NON_NEGATIVE,
+    NON_NEGATIVE_INT,
+    NON_NEGATIVE_RANGE,
+    POSITIVE,
+    POSITIVE_INT,
+    POSITIVE_INTS,
+    QUATERNION,
+    RANGE,
+    SHARE,
+    VECTOR3,
+    check_values,
+    non_negative_vector,
+    one_of,
+    optional,
+)
 
 SYNC_FREE_PPO = "legged_lab.algorithms.ppo:SyncFreePPO"
 # Values rsl-rl accepts, checked here so that a typo is one error line (rsl-rl would raise deep inside, or,
@@ -243,8 +259,95 @@ class LeggedRobotCfgPPO(BaseConfig):
         max_grad_norm = 1.0  # clip of the gradient norm (actor and critic each)
 
 
+# What each value may be (legged_lab.utils.validation), checked when an env is built (LeggedRobot.config_rules)
+# and when the train config is handed to rsl-rl: out of range, a value fails later as a shape error or a warp
+# traceback, or trains something else without a word (a low > high range, a zero quaternion).
+ENV_RULES = (
+    ("env.num_envs", POSITIVE_INT),
+    ("env.num_envs_cpu", POSITIVE_INT),
+    ("env.episode_length_s", POSITIVE),
+    ("terrain.static_friction", NON_NEGATIVE),
+    ("terrain.horizontal_scale", POSITIVE),
+    ("terrain.border_size", NON_NEGATIVE),
+    ("terrain.base_depth", POSITIVE),
+    ("terrain.max_init_terrain_level", NON_NEGATIVE_INT),
+    ("terrain.terrain_length", POSITIVE),
+    ("terrain.terrain_width", POSITIVE),
+    ("terrain.num_rows", POSITIVE_INT),
+    ("terrain.num_cols", POSITIVE_INT),
+    ("terrain.terrain_proportions", non_negative_vector(5)),
+    ("terrain.platform_size", NON_NEGATIVE),
+    ("terrain.spawn_xy_range", NON_NEGATIVE),
+    ("commands.num_commands", one_of(0, 3, 4)),  # the observation takes 3 columns, the heading is the 4th
+    ("commands.resampling_time", POSITIVE),
+    ("commands.heading_stiffness", NON_NEGATIVE),
+    ("commands.small_command_threshold", NON_NEGATIVE),
+    ("commands.ranges.lin_vel_x", RANGE),
+    ("commands.ranges.lin_vel_y", RANGE),
+    ("commands.ranges.ang_vel_yaw", RANGE),
+    ("commands.ranges.heading", RANGE),
+    ("init_state.pos", VECTOR3),
+    ("init_state.rot", QUATERNION),
+    ("init_state.lin_vel", VECTOR3),
+    ("init_state.ang_vel", VECTOR3),
+    ("init_state.joint_pos_scale_range", RANGE),
+    ("init_state.joint_pos_noise", NON_NEGATIVE),
+    ("init_state.joint_vel_range", RANGE),
+    ("init_state.base_vel_range", RANGE),
+    ("control.decimation", POSITIVE_INT),
+    ("asset.armature", NON_NEGATIVE),
+    ("asset.joint_damping", NON_NEGATIVE),
+    ("asset.joint_friction", NON_NEGATIVE),
+    ("domain_rand.friction_range", NON_NEGATIVE_RANGE),
+    ("domain_rand.added_mass_range", RANGE),
+    ("domain_rand.push_interval_s", POSITIVE),
+    ("domain_rand.max_push_vel_xy", NON_NEGATIVE),
+    ("rewards.tracking_sigma", POSITIVE),
+    ("rewards.soft_dof_pos_limit", SHARE),
+    ("rewards.soft_dof_vel_limit", SHARE),
+    ("rewards.soft_torque_limit", SHARE),
+    ("rewards.max_contact_force", NON_NEGATIVE),
+    ("normalization.clip_observations", POSITIVE),
+    ("normalization.clip_actions", POSITIVE),
+    ("noise.noise_level", NON_NEGATIVE),
+    ("viewer.camera_distance", POSITIVE),
+    ("viewer.width", POSITIVE_INT),
+    ("viewer.height", POSITIVE_INT),
+    ("sim.dt", POSITIVE),
+    ("sim.gravity", VECTOR3),
+    ("sim.iterations", POSITIVE_INT),
+    ("sim.ls_iterations", POSITIVE_INT),
+    ("sim.tolerance", NON_NEGATIVE),
+    ("sim.ls_tolerance", NON_NEGATIVE),
+    ("sim.impratio", POSITIVE),
+    ("sim.nconmax", NON_NEGATIVE_INT),
+    ("sim.njmax", NON_NEGATIVE_INT),
+    ("sim.overflow_check_interval", POSITIVE_INT),
+)
+
+TRAIN_RULES = (
+    ("runner.num_steps_per_env", POSITIVE_INT),
+    ("runner.max_iterations", NON_NEGATIVE_INT),
+    ("runner.save_interval", POSITIVE_INT),
+    ("actor.hidden_dims", POSITIVE_INTS),
+    ("actor.distribution_cfg.init_std", POSITIVE),
+    ("critic.hidden_dims", POSITIVE_INTS),
+    ("algorithm.value_loss_coef", NON_NEGATIVE),
+    ("algorithm.clip_param", POSITIVE),
+    ("algorithm.entropy_coef", NON_NEGATIVE),
+    ("algorithm.num_learning_epochs", POSITIVE_INT),
+    ("algorithm.num_mini_batches", POSITIVE_INT),
+    ("algorithm.learning_rate", POSITIVE),
+    ("algorithm.gamma", SHARE),
+    ("algorithm.lam", SHARE),
+    ("algorithm.desired_kl", optional(POSITIVE)),  # None: no adaptive learning rate
+    ("algorithm.max_grad_norm", POSITIVE),
+)
+
+
 def train_cfg_to_rsl_rl(train_cfg: LeggedRobotCfgPPO) -> dict:
     """The flat dict rsl-rl's OnPolicyRunner expects."""
+    check_values(train_cfg, TRAIN_RULES)
     d = train_cfg.to_dict()
     runner = d.pop("runner")
     algorithm = dict(d["algorithm"])

@@ -12,17 +12,19 @@ import math
 import torch
 
 from legged_lab.envs.base.legged_robot import LeggedRobot
-from legged_lab.utils.config import ConfigError
 from legged_lab.utils.math import quat_mul_matrix, quat_rotate
+from legged_lab.utils.validation import FRACTION, NON_NEGATIVE
 
 
 class CubeBot(LeggedRobot):
+    config_rules = LeggedRobot.config_rules + (
+        ("init_state.corner_start_fraction", FRACTION),  # a share of the resets
+        ("init_state.corner_start_tilt", NON_NEGATIVE),
+        ("init_state.drop_height", NON_NEGATIVE),
+    )
+
     def _init_buffers(self) -> None:
         super()._init_buffers()
-        share = self.cfg.init_state.corner_start_fraction
-        if not 0.0 <= share <= 1.0:
-            raise ConfigError(f"init_state.corner_start_fraction={share} is a share of the resets: give a value "
-                              f"in [0, 1] (0: the write-up's uniformly random resets)")
         names = self.robot.body_names
         corners = sorted((n for n in names if n.startswith("corner_")), key=lambda n: int(n.split("_")[1]))
         self.corner_indices = torch.tensor([names.index(n) for n in corners], dtype=torch.long, device=self.device)

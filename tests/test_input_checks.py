@@ -1,0 +1,200 @@
+"""What a user gives is checked where it comes in: config values when an env (or a training) is set up,
+name patterns and joint limits when the robot is loaded, URDF shapes, the asset path and the device.
+Every mistake is one UserError naming the field and the fix; a script prints it as one line and exits 2."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import pytest
+import torch
+
+from legged_lab.envs.base import legged_robot
+from legged_lab.envs.base.legged_robot import LeggedRobot
+from legged_lab.envs.base.legged_robot_config import TRAIN_RULES, LeggedRobotCfg, LeggedRobotCfgPPO, train_cfg_to_rsl_rl
+from legged_lab.envs.cubebot.cubebot import CubeBot
+from legged_lab.tasks import registry
+from legged_lab.utils import cli
+from legged_lab.utils.config import ConfigError, set_by_path
+from legged_lab.utils.validation import get_by_path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+# ------------------------------------------------------------------------------------------------
+# config values, checked before the robot is built
+@pytest.fixture
+def no_robot(monkeypatch):
+    """Building the robot fails the test: a value check must come first."""
+    def refuse(*args, **kwargs):
+        raise AssertionError("the robot was built before the config values were checked")
+    monkeypatch.setattr(legged_robot, "build_robot", refuse)
+
+
+BAD_ENV_VALUES = [
+    ("env.num_envs", 0, "integer >= 1"),
+    ("env.num_envs", -5, "integer >= 1"),
+    ("env.num_envs_cpu", 0, "integer >= 1"),
+    ("env.episode_length_s", 0.0, "number > 0"),
+    ("control.decimation", 0, "integer >= 1"),
+    ("sim.dt", -0.005, "number > 0"),
+    ("sim.iterations", 0, "integer >= 1"),
+    ("sim.ls_iterations", 0, "integer >= 1"),
+    ("commands.resampling_time", 0.0, "number > 0"),
+    ("commands.num_commands", 2, "one of"),
+    ("init_state.pos", [0.0, 0.0], "3 numbers"),
+    ("init_state.lin_vel", [0.0], "3 numbers"),
+    ("init_state.ang_vel", [0.0, 0.0, 0.0, 0.0], "3 numbers"),
+    ("sim.gravity", [0.0, -9.81], "3 numbers"),
+    ("init_state.rot", [1.0, 0.0, 0.0], "4 numbers"),
+    ("init_state.rot", [0.0, 0.0, 0.0, 0.0], "not all 0"),
+    ("commands.ranges.lin_vel_x", [1.0, -1.0], "low <= high"),
+    ("commands.ranges.heading", [0.0], "low <= high"),
+    ("domain_rand.friction_range", [1.25, 0.5], "low <= high"),
+    ("domain_rand.friction_range", [-0.5, 0.5], "0 <= low"),
+    ("domain_rand.added_mass_range", [1.0, -1.0], "low <= high"),
+    ("init_state.joint_pos_scale_range", [1.5, 0.5], "low <= high"),
+    ("init_state.joint_vel_range", [1.0], "low <= high"),
+    ("init_state.base_vel_range", [0.5, -0.5], "low <= high"),
+    ("rewards.soft_dof_pos_limit", 0.0, "(0, 1]"),
+    ("rewards.soft_dof_vel_limit", 1.5, "(0, 1]"),
+    ("rewards.soft_torque_limit", -1.0, "(0, 1]"),
+    ("rewards.tracking_sigma", 0.0, "number > 0"),
+    ("domain_rand.push_interval_s", 0.0, "number > 0"),
+    ("normalization.clip_actions", 0.0, "number > 0"),
+    ("sim.overflow_check_interval", 0, "integer >= 1"),
+    ("terrain.num_rows", 0, "integer >= 1"),
+    ("terrain.terrain_proportions", [0.5, 0.5], "5 numbers"),
+]
+
+
+@pytest.mark.parametrize("path, value, allowed", BAD_ENV_VALUES, ids=[f"{p}={v}" for p, v, _ in BAD_ENV_VALUES])
+def test_a_bad_env_value_is_one_config_error_naming_field_value_and_range(no_robot, path, value, allowed):
+    cfg, _ = registry.get_cfgs("anymal_flat")
+    cfg.env.num_envs = 1
+    section, name = get_by_path(cfg, path.rsplit(".", 1)[0]), path.rsplit(".", 1)[1]
+    setattr(section, name, value)  # as a config class could (--set would type-check some of these first)
+    with pytest.raises(ConfigError) as info:
+        LeggedRobot(cfg, device="cpu")
+    message = str(info.value)
+    assert f"{path}={value!r}" in message and allowed in message and "\n" not in message
+
+
+@pytest.mark.parametrize("value", [-0.1, 1.5])
+def test_cubebot_corner_start_fraction_is_a_share(no_robot, value):
+    cfg, _ = registry.get_cfgs("cubebot")
+    cfg.env.num_envs = 1
+    cfg.init_state.corner_start_fraction = value
+    with pytest.raises(ConfigError, match=r"init_state\.corner_start_fraction=.*\[0, 1\]"):
+        CubeBot(cfg, device="cpu")
+
+
+BAD_TRAIN_VALUES = [
+    ("runner.num_steps_per_env", 0, "integer >= 1"),
+    ("runner.save_interval", 0, "integer >= 1"),
+    ("algorithm.num_learning_epochs", 0, "integer >= 1"),
+    ("algorithm.num_mini_batches", -1, "integer >= 1"),
+    ("algorithm.learning_rate", 0.0, "number > 0"),
+    ("algorithm.gamma", 0.0, "(0, 1]"),
+    ("algorithm.gamma", 1.01, "(0, 1]"),
+    ("algorithm.lam", 1.5, "(0, 1]"),
+    ("algorithm.clip_param", -0.2, "number > 0"),
+]
+
+
+@pytest.mark.parametrize("path, value, allowed", BAD_TRAIN_VALUES, ids=[f"{p}={v}" for p, v, _ in BAD_TRAIN_VALUES])
+def test_a_bad_train_value_is_one_config_error_before_rsl_rl_sees_it(path, value, allowed):
+    _, train_cfg = registry.get_cfgs("anymal_flat")
+    set_by_path(train_cfg, path, value)
+    with pytest.raises(ConfigError) as info:
+        train_cfg_to_rsl_rl(train_cfg)
+    message = str(info.value)
+    assert f"{path}={value!r}" in message and allowed in message
+
+
+def test_every_rule_names_a_field_of_its_config():
+    for rules, cfg in ((LeggedRobot.config_rules, LeggedRobotCfg()), (CubeBot.config_rules, registry.get_cfgs(
+            "cubebot")[0]), (TRAIN_RULES, LeggedRobotCfgPPO())):
+        for path, _allowed in rules:
+            get_by_path(cfg, path)  # raises for a path that is not there
+
+
+@pytest.mark.parametrize("task", registry.task_names())
+def test_every_built_in_task_passes_every_check_and_builds(task):
+    env_cfg, train_cfg = registry.get_cfgs(task)
+    env_cfg.env.num_envs = 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # their robots have every limit: no warning either
+        env = registry.get_task(task).env_class(env_cfg, device="cpu")
+    train_cfg_to_rsl_rl(train_cfg)
+    assert env.num_envs == 1
+
+
+# ------------------------------------------------------------------------------------------------
+# the device
+def _parse(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        cli.parse_args(cli.build_parser("test"), argv)
+    return exc.value.code, capsys.readouterr().err
+
+
+def test_cuda_without_cuda_is_one_line_naming_the_cpu(monkeypatch, capsys):
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    monkeypatch.setattr(torch.cuda, "device_count", lambda: 0)
+    for device in ("cuda", "cuda:0"):
+        code, err = _parse(["--device", device], capsys)
+        assert code == 2 and err.count("\n") == 1 and "--device cpu" in err and device in err
+
+
+def test_a_cuda_index_out_of_range_names_the_cards_there_are(monkeypatch, capsys):
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: True)
+    monkeypatch.setattr(torch.cuda, "device_count", lambda: 2)
+    code, err = _parse(["--device", "cuda:2"], capsys)
+    assert code == 2 and err.count("\n") == 1 and "cuda:0" in err and "cuda:1" in err and "--device cpu" in err
+    assert cli.parse_args(cli.build_parser("test"), ["--device", "cuda:1"]).device == "cuda:1"
+    code, err = _parse(["--device", "gpu"], capsys)
+    assert code == 2 and "unknown device 'gpu'" in err
+
+
+def test_the_env_refuses_a_missing_cuda_device_too(monkeypatch, no_robot):
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    cfg, _ = registry.get_cfgs("cubebot")
+    with pytest.raises(ConfigError, match="--device cpu"):
+        CubeBot(cfg, device="cuda")
+
+
+# ------------------------------------------------------------------------------------------------
+# the scripts: one line, exit 2, nothing written
+SCRIPT_MISTAKES = {
+    "device cuda": ["--device", "cuda"],
+    "num_envs 0": ["--device", "cpu", "--num_envs", "0"],
+    "num_envs -5": ["--device", "cpu", "--num_envs", "-5"],
+    "init_state.pos of 2": ["--device", "cpu", "--set", "init_state.pos=[0,0]"],
+}
+
+
+@pytest.fixture(scope="module")
+def script_mistakes(tmp_path_factory):
+    """train.py run with each mistake, side by side: {mistake: (completed process, log root)}."""
+    runs = {}
+    for mistake, argv in SCRIPT_MISTAKES.items():
+        log_root = tmp_path_factory.mktemp("logs")
+        cmd = [sys.executable, str(ROOT / "scripts" / "train.py"), "--task=anymal_flat", "--headless",
+               f"--log_root={log_root}", *argv]
+        runs[mistake] = (subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True),
+                         log_root)
+    return {k: (p, *p.communicate(timeout=300), root) for k, (p, root) in runs.items()}
+
+
+@pytest.mark.parametrize("mistake", list(SCRIPT_MISTAKES))
+def test_a_script_mistake_is_one_line_exit_2_and_nothing_written(script_mistakes, mistake):
+    if mistake == "device cuda" and torch.cuda.is_available():
+        pytest.skip("this machine has CUDA")
+    process, _out, err, log_root = script_mistakes[mistake]
+    lines = err.strip().splitlines()
+    assert process.returncode == 2, err[-2000:]
+    assert len(lines) == 1 and lines[0].startswith("error: ") and "Traceback" not in err
+    assert not any(log_root.iterdir())
