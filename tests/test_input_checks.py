@@ -134,6 +134,114 @@ def test_every_built_in_task_passes_every_check_and_builds(task):
 
 
 # ------------------------------------------------------------------------------------------------
+# the robot: name patterns, joint limits, shapes, the path of its file
+INERTIAL = '<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>'
+BOX = '<box size="0.2 0.2 0.1"/>'
+LIMIT = '<limit lower="-1" upper="1" effort="10" velocity="10"/>'
+
+
+def tiny_urdf(knee_type: str = "revolute", knee_limit: str = LIMIT, foot_shape: str = '<sphere radius="0.03"/>',
+              foot_visual: bool = False) -> str:
+    """base -hip-> thigh -knee-> foot; bodies world, base, thigh, foot (with a visual of its shape too)."""
+    def link(name, shape):
+        visual = f"<visual><geometry>{shape}</geometry></visual>" if name == "foot" and foot_visual else ""
+        return f'<link name="{name}">{INERTIAL}<collision><geometry>{shape}</geometry></collision>{visual}</link>'
+
+    def joint(name, kind, parent, child, limit):
+        return (f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+                f'<origin xyz="0 0 -0.1"/><axis xyz="0 1 0"/>{limit}</joint>')
+
+    links = link("base", BOX) + link("thigh", BOX) + link("foot", foot_shape)
+    hip = joint("hip_joint", "revolute", "base", "thigh", LIMIT)
+    knee = joint("knee_joint", knee_type, "thigh", "foot", knee_limit)
+    return f'<robot name="tiny">{links}{hip}{knee}</robot>'
+
+
+class TinyCfg(LeggedRobotCfg):
+    class env(LeggedRobotCfg.env):
+        num_envs = 1
+
+    class init_state(LeggedRobotCfg.init_state):
+        pos = [0.0, 0.0, 0.5]
+        default_joint_angles = {"hip": 0.1, "knee": -0.2}
+
+    class control(LeggedRobotCfg.control):
+        stiffness = {"hip": 10.0, "knee": 10.0}
+        damping = {"hip": 0.5, "knee": 0.5}
+
+    class asset(LeggedRobotCfg.asset):
+        foot_name = "foot"
+        penalize_contacts_on = ["thigh"]
+        terminate_after_contacts_on = ["base"]
+
+
+@pytest.fixture
+def tiny_cfg(tmp_path):
+    path = tmp_path / "tiny.urdf"
+    path.write_text(tiny_urdf())
+    cfg = TinyCfg()
+    cfg.asset.file = str(path)
+    return cfg
+
+
+def test_the_tiny_robot_builds(tiny_cfg):
+    env = LeggedRobot(tiny_cfg, device="cpu")
+    assert env.dof_names == ["hip_joint", "knee_joint"]
+    assert env.robot.body_names[env.feet_indices.tolist()[0]] == "foot"
+    torch.testing.assert_close(env.default_dof_pos, torch.tensor([0.1, -0.2]))
+
+
+BAD_PATTERNS = [
+    ("asset.foot_name", "toe", "body"),
+    ("asset.penalize_contacts_on", ["thigh", "shin"], "body"),
+    ("asset.terminate_after_contacts_on", ["torso"], "body"),
+    ("control.stiffness", {"hip": 10.0, "knee": 10.0, "ankle": 5.0}, "joint"),
+    ("control.damping", {"hip": 0.5, "knee": 0.5, "ankle": 0.1}, "joint"),
+    ("init_state.default_joint_angles", {"hip": 0.1, "kneee": -0.2}, "joint"),
+]
+
+
+@pytest.mark.parametrize("path, value, kind", BAD_PATTERNS, ids=[p for p, _, _ in BAD_PATTERNS])
+def test_a_name_pattern_that_matches_nothing_is_one_config_error(tiny_cfg, path, value, kind):
+    set_by_path(tiny_cfg, path, value)
+    with pytest.raises(ConfigError) as info:
+        LeggedRobot(tiny_cfg, device="cpu")
+    message = str(info.value)
+    bad = {"asset.foot_name": "toe", "asset.penalize_contacts_on": "shin", "asset.terminate_after_contacts_on": "torso",
+           "init_state.default_joint_angles": "kneee"}.get(path, "ankle")
+    assert path in message and repr(bad) in message and "\n" not in message
+    available = ("world", "base", "thigh", "foot") if kind == "body" else ("hip_joint", "knee_joint")
+    assert all(name in message for name in available)
+
+
+@pytest.mark.parametrize("no_feet", ["", None])
+def test_no_feet_is_an_explicit_value_and_needs_the_feet_terms_off(tiny_cfg, no_feet):
+    tiny_cfg.asset.foot_name = no_feet
+    with pytest.raises(ConfigError, match=r"rewards\.scales\.feet_air_time.*asset\.foot_name"):
+        LeggedRobot(tiny_cfg, device="cpu")
+    tiny_cfg.rewards.scales.feet_air_time = 0.0
+    env = LeggedRobot(tiny_cfg, device="cpu")
+    assert env.feet_indices.numel() == 0
+
+
+def test_empty_contact_lists_are_allowed(tiny_cfg):
+    tiny_cfg.asset.penalize_contacts_on = []
+    tiny_cfg.asset.terminate_after_contacts_on = []
+    env = LeggedRobot(tiny_cfg, device="cpu")
+    assert env.penalised_contact_indices.numel() == 0 and env.termination_contact_indices.numel() == 0
+
+
+def test_cubebot_reward_corner_must_be_a_body():
+    cfg, _ = registry.get_cfgs("cubebot")
+    cfg.env.num_envs = 1
+    cfg.asset.reward_corner = "corner_8"
+    with pytest.raises(ConfigError) as info:
+        CubeBot(cfg, device="cpu")
+    assert "asset.reward_corner" in str(info.value) and "'corner_8'" in str(info.value)
+    assert "corner_0" in str(info.value)
+
+
+# ------------------------------------------------------------------------------------------------
 # the device
 def _parse(argv, capsys):
     with pytest.raises(SystemExit) as exc:

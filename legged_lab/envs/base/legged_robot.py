@@ -26,22 +26,39 @@ from legged_lab.utils.errors import GraphCaptureError
 from legged_lab.utils.math import quat_rotate, quat_rotate_inverse, random_quat, wrap_to_pi, yaw_from_quat
 from legged_lab.utils.validation import check_device, check_values
 
+# The config field of each per-joint table _match_by_name reads, for its messages.
+JOINT_TABLES = {"angle": "init_state.default_joint_angles", "stiffness": "control.stiffness",
+                "damping": "control.damping"}
+# Reward terms that read the feet (asset.foot_name): without feet they would pay nothing, silently.
+FOOT_TERMS = ("feet_air_time", "stumble", "feet_contact_forces")
+
 
 def _match_by_name(names: list[str], table: dict, what: str, required: bool) -> np.ndarray:
-    """Per-joint values from a {name substring: value} table (legged_gym's convention)."""
+    """Per-joint values from a {name substring: value} table (legged_gym's convention; the first matching key
+    wins). ``what`` names the table (JOINT_TABLES); a key that matches no joint is a ConfigError."""
+    field = JOINT_TABLES[what]
+    unmatched = [key for key in table if not any(key in name for name in names)]
+    if unmatched:
+        raise ConfigError(f"{field} key {unmatched[0]!r} matches no joint of the robot; joint names: "
+                          f"{', '.join(names)}")
     values = np.zeros(len(names))
     for i, name in enumerate(names):
         hits = [v for key, v in table.items() if key in name]
         if hits:
             values[i] = hits[0]
         elif required:
-            raise ConfigError(
-                f"no {what} given for joint '{name}'; add a key matching it to control.{what} (keys: {list(table)})"
-            )
+            raise ConfigError(f"no {what} given for joint '{name}'; add a key matching it to {field} "
+                              f"(keys: {list(table)})")
     return values
 
 
-def _bodies_matching(body_names: list[str], patterns: list[str]) -> list[int]:
+def _bodies_matching(body_names: list[str], patterns: list[str], field: str) -> list[int]:
+    """Indices of the bodies whose name contains one of ``patterns``; a pattern that matches no body is a
+    ConfigError naming ``field`` (an empty list selects no body)."""
+    for pattern in patterns:
+        if not any(pattern in name for name in body_names):
+            raise ConfigError(f"{field} pattern {pattern!r} matches no body of the robot; body names: "
+                              f"{', '.join(body_names)}")
     return [i for i, name in enumerate(body_names) if any(p in name for p in patterns)]
 
 
@@ -73,6 +90,7 @@ class LeggedRobot(VecEnv):
         # masked, because the check would stall the GPU queue (and cannot be captured in a graph).
         self.skip_empty_resets = self.device.type == "cpu"
         self._init_joints()
+        self._init_bodies()
         randomized = []
         if cfg.domain_rand.randomize_friction:
             randomized.append("geom_friction")
@@ -112,6 +130,24 @@ class LeggedRobot(VecEnv):
         self.dof_pos_limits = torch.stack(
             (torch.where(finite, middle - half, lower), torch.where(finite, middle + half, upper)), dim=1
         )
+
+    def _init_bodies(self) -> None:
+        """The bodies the config names by pattern (feet, contact terms), before the simulator is allocated."""
+        names, a = self.robot.body_names, self.cfg.asset
+        feet = [a.foot_name] if a.foot_name else []  # "" or None: a robot without feet
+
+        def indices(patterns, field):
+            return torch.tensor(_bodies_matching(names, patterns, field), dtype=torch.long, device=self.device)
+
+        self.feet_indices = indices(feet, "asset.foot_name")
+        self.penalised_contact_indices = indices(a.penalize_contacts_on, "asset.penalize_contacts_on")
+        self.termination_contact_indices = indices(a.terminate_after_contacts_on, "asset.terminate_after_contacts_on")
+        scales = class_to_dict(self.cfg.rewards.scales)
+        feet_terms = [term for term in FOOT_TERMS if scales.get(term, 0)]
+        if feet_terms and not feet:
+            term = feet_terms[0]
+            raise ConfigError(f"rewards.scales.{term}={scales[term]} reads the feet, but asset.foot_name is "
+                              f"{a.foot_name!r} (no feet): name the foot bodies, or set the scale to 0")
 
     def _init_buffers(self) -> None:
         n, dev, sim = self.num_envs, self.device, self.sim
@@ -175,13 +211,6 @@ class LeggedRobot(VecEnv):
         self.collect_task_metrics = False
         self.step_metrics: dict[str, torch.Tensor] = {}
 
-        names = self.robot.body_names
-        a = self.cfg.asset
-        self.feet_indices = torch.tensor(_bodies_matching(names, [a.foot_name]), dtype=torch.long, device=dev)
-        self.penalised_contact_indices = torch.tensor(
-            _bodies_matching(names, a.penalize_contacts_on), dtype=torch.long, device=dev)
-        self.termination_contact_indices = torch.tensor(
-            _bodies_matching(names, a.terminate_after_contacts_on), dtype=torch.long, device=dev)
         self.feet_air_time = torch.zeros(n, len(self.feet_indices), device=dev)
         self.last_contacts = torch.zeros(n, len(self.feet_indices), dtype=torch.bool, device=dev)
         self.friction_coeffs = torch.full((n, 1), self.cfg.terrain.static_friction, device=dev)

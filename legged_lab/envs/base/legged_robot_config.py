@@ -106,7 +106,8 @@ class LeggedRobotCfg(BaseConfig):
         file = ""  # robot .urdf or .urdf.xacro; {LEGGED_LAB_ROBOTS} expands to resources/robots
         name = ""  # MuJoCo model name; empty: the URDF's robot name
         xacro_args = {}  # xacro argument name -> value, for a .xacro file
-        foot_name = "None"  # substring of the foot body names (feet_air_time, stumble, feet_contact_forces)
+        # substring of the foot body names (feet_air_time, stumble, feet_contact_forces); "" or None: no feet
+        foot_name = ""
         penalize_contacts_on = []  # body-name substrings whose contacts (> 0.1 N) the collision term counts
         terminate_after_contacts_on = []  # body-name substrings whose contact (> 1 N) ends the episode
         self_collisions = False  # robot geoms collide with each other too, not only with the ground

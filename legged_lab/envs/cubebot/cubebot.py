@@ -12,6 +12,7 @@ import math
 import torch
 
 from legged_lab.envs.base.legged_robot import LeggedRobot
+from legged_lab.utils.config import ConfigError
 from legged_lab.utils.math import quat_mul_matrix, quat_rotate
 from legged_lab.utils.validation import FRACTION, NON_NEGATIVE
 
@@ -23,12 +24,18 @@ class CubeBot(LeggedRobot):
         ("init_state.drop_height", NON_NEGATIVE),
     )
 
+    def _init_bodies(self) -> None:
+        super()._init_bodies()
+        names, corner = self.robot.body_names, self.cfg.asset.reward_corner
+        corners = sorted((n for n in names if n.startswith("corner_")), key=lambda n: int(n.split("_")[1]))
+        if corner not in corners:
+            raise ConfigError(f"asset.reward_corner {corner!r} is not a corner body of the robot; corner bodies: "
+                              f"{', '.join(corners) or 'none'}")
+        self.corner_indices = torch.tensor([names.index(n) for n in corners], dtype=torch.long, device=self.device)
+        self.first_corner = names.index(corner)
+
     def _init_buffers(self) -> None:
         super()._init_buffers()
-        names = self.robot.body_names
-        corners = sorted((n for n in names if n.startswith("corner_")), key=lambda n: int(n.split("_")[1]))
-        self.corner_indices = torch.tensor([names.index(n) for n in corners], dtype=torch.long, device=self.device)
-        self.first_corner = names.index(self.cfg.asset.reward_corner)
         # Corner centres in the cube's frame (they are children of the root body), for the reset pose.
         self.corner_offsets = torch.tensor(self.mj_model.body_pos[self.corner_indices.cpu().numpy()],
                                            dtype=torch.float32, device=self.device)
