@@ -2,22 +2,44 @@
 
     python scripts/train.py --task=anymal_flat --headless
     python scripts/train.py --task=cubebot --num_envs 8192 --max_iterations 610
+    python scripts/train.py --task=anymal_flat --resume                    # the newest run goes on
     torchrun --nproc_per_node=2 scripts/train.py --task=anymal_flat --distributed
+
+Ctrl-C (SIGINT) or SIGTERM finishes the iteration in progress, saves it as model_<iteration>.pt, prints
+where, and exits with 130 (SIGINT) or 143 (SIGTERM); a second one aborts at once. A checkpoint is
+written to a temporary file and then renamed, so a kill at any moment leaves the earlier ones intact.
+
+--resume loads the newest checkpoint of the newest run (or --load_run / --checkpoint) and goes on in a
+new run folder that keeps the run's name (unless --run_name gives another) and records the checkpoint
+as "resumed_from" in its train_cfg.json; the loaded run is left as it is. What continues: the
+networks, the optimizer state (Adam's moments, the adaptive learning rate), the iteration count (the
+first new iteration is the checkpoint's plus one; --max_iterations more follow) and the terrain
+curriculum (every world's level). What starts afresh: the episodes (every robot is reset) and the
+env's step counter (push timing).
 """
 
 from __future__ import annotations
 
+import argparse
+import sys
 import time
 
 from legged_lab.tasks import registry
+from legged_lab.tasks.runs import TrainingStopped
 from legged_lab.utils import distributed
 from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
+from legged_lab.utils.config import ConfigError
 
 
 def train(args) -> None:
+    if args.resume:  # a task registered by a user's file that the run recorded
+        registry.load_task_file_of_run(args.task, args.log_root, args.experiment_name, args.load_run)
     env_cfg, train_cfg = registry.get_cfgs(args.task)
     info = distributed.rank_info() if args.distributed else distributed.RankInfo()
     registry.update_cfgs_from_args(env_cfg, train_cfg, args)  # --seed and --set train.seed=N alike
+    if train_cfg.runner.max_iterations < 1:
+        raise ConfigError(f"runner.max_iterations is {train_cfg.runner.max_iterations}: train at least 1 iteration "
+                          "(--max_iterations N)")
     distributed.configure(args, train_cfg, info)
     device = args.device or registry.default_device()
     args.device = device
@@ -32,16 +54,26 @@ def train(args) -> None:
                                                           write_logs=info.is_main)
     if log_dir is not None:
         print(f"logging to {log_dir}  (set-up took {time.time() - start:.1f} s)")
-    runner.learn(train_cfg.runner.max_iterations, init_at_random_ep_len=True)
+    try:
+        runner.learn(train_cfg.runner.max_iterations, init_at_random_ep_len=True)
+    except TrainingStopped as stopped:
+        print(stopped, flush=True)
+        sys.exit(stopped.exit_code)
     if log_dir is not None:
         print(f"done: {log_dir}")
 
 
 def main(argv=None) -> None:
     parser = build_parser("Train a policy with PPO.")
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = __doc__.split("\n\n", 2)[2]  # what a signal and --resume do
     parser.add_argument("--distributed", action="store_true", help="multi-GPU training under torchrun")
     args = parse_args(parser, argv)
-    run_or_exit(lambda: train(args))
+    try:
+        run_or_exit(lambda: train(args))
+    except KeyboardInterrupt:  # before training began: nothing to save
+        print("interrupted before training began; no checkpoint saved", file=sys.stderr)
+        sys.exit(130)
 
 
 if __name__ == "__main__":

@@ -191,12 +191,12 @@ def test_resume_continues_from_a_named_checkpoint_into_a_new_run(trained_run):
     out = run_script("train.py", "--task=anymal_flat", "--num_envs=4", "--max_iterations=1", "--device=cpu",
                      f"--log_root={log_root}", "--headless", "--resume", f"--load_run={trained_run.name}",
                      "--checkpoint=1", "--run_name=resumed")
-    assert f"resumed from {trained_run / 'model_1.pt'}" in out.stdout
+    assert f"resumed from {trained_run / 'model_1.pt'}: iteration 2 is next" in out.stdout
     resumed = [p for p in (log_root / "flat_anymal_c").iterdir() if p.name.endswith("_resumed")]
     assert len(resumed) == 1
-    # rsl-rl's iteration count goes on from the checkpoint's ("iter" 1), not from 0.
-    assert sorted(p.name for p in resumed[0].glob("model_*.pt")) == ["model_1.pt"]
-    assert torch.load(resumed[0] / "model_1.pt", weights_only=False)["iter"] == 1
+    # The iteration count goes on after the checkpoint's ("iter" 1), not from 0.
+    assert sorted(p.name for p in resumed[0].glob("model_*.pt")) == ["model_2.pt"]
+    assert torch.load(resumed[0] / "model_2.pt", weights_only=False)["iter"] == 2
     assert sorted(p.name for p in trained_run.iterdir()) == before  # the loaded run is untouched
 
 

@@ -53,7 +53,7 @@ def load_trained(args, prepare_env_cfg: Callable | None = None, keep_training_ai
         prepare_env_cfg(env_cfg)
     env, _ = registry.make_env(args.task, args, env_cfg=env_cfg, seed=train_cfg.seed)
     runner, _, _ = registry.make_alg_runner(env, args.task, args, train_cfg=train_cfg, write_logs=False)
-    registry.load_checkpoint(runner, path)
+    runner.load(str(path))  # TaskError: corrupt, or not this task's networks
     policy = runner.get_inference_policy(str(env.device))
     print(f"loaded {path}")
     return TrainedPolicy(env, runner, policy, path)

@@ -17,7 +17,6 @@ import json
 import os
 import re
 import sys
-from datetime import datetime
 from pathlib import Path
 
 import torch
@@ -248,9 +247,9 @@ def get_load_path(root: Path, load_run: str = "-1", checkpoint: int = -1) -> Pat
     return path
 
 
-def save_configs(log_dir: Path, task: str, env_cfg, train_cfg, device: str) -> None:
-    """The resolved configs of a run, with its task, the user's config file that registered it and its device (the
-    CUDA-only switches do nothing on a CPU)."""
+def save_configs(log_dir: Path, task: str, env_cfg, train_cfg, device: str, resumed_from: Path | None = None) -> None:
+    """The resolved configs of a run, with its task, the user's config file that registered it, its device (the
+    CUDA-only switches do nothing on a CPU) and the checkpoint it resumed from."""
     log_dir.mkdir(parents=True, exist_ok=True)
     (log_dir / "env_cfg.json").write_text(json.dumps(class_to_dict(env_cfg), indent=2, default=str))
     train = class_to_dict(train_cfg)
@@ -258,19 +257,21 @@ def save_configs(log_dir: Path, task: str, env_cfg, train_cfg, device: str) -> N
     config_file = get_task(task).config_file
     train["config_file"] = str(config_file) if config_file else None
     train["device"] = device
+    train["resumed_from"] = str(resumed_from.absolute()) if resumed_from else None
     (log_dir / "train_cfg.json").write_text(json.dumps(train, indent=2, default=str))
 
 
 def make_alg_runner(env, name: str, args=None, train_cfg: LeggedRobotCfgPPO | None = None, log_root=None,
                     write_logs: bool = True):
-    """Create rsl-rl's OnPolicyRunner for a task. Returns (runner, train_cfg, log_dir or None).
+    """Create the task's runner (``runs.Runner``, rsl-rl's OnPolicyRunner). Returns (runner, train_cfg, log_dir
+    or None).
 
-    Runs are written to ``<log_root>/<experiment>/<date_time>_<run_name>/``. With ``resume`` the
-    newest (or named) checkpoint is loaded first; an incompatible one raises TaskError.
+    Runs are written to ``<log_root>/<experiment>/<date_time>_<run_name>/``. With ``resume`` the newest (or
+    named) checkpoint is loaded first, and the run goes on in a new folder that keeps the parent's run name
+    (unless ``run_name`` is set) and records the checkpoint as ``resumed_from``. A checkpoint that cannot be
+    loaded raises TaskError before anything is written.
     """
-    from rsl_rl.runners import OnPolicyRunner
-
-    from legged_lab.tasks.episode_stats import defer_episode_bookkeeping
+    from legged_lab.tasks.runs import Runner, new_run_dir, run_name_of
 
     if train_cfg is None:
         env_cfg_unused, train_cfg = get_cfgs(name)
@@ -282,33 +283,12 @@ def make_alg_runner(env, name: str, args=None, train_cfg: LeggedRobotCfgPPO | No
     resume_path = None
     if train_cfg.runner.resume:
         resume_path = get_load_path(root, train_cfg.runner.load_run, train_cfg.runner.checkpoint)
-    log_dir = None
-    if write_logs:
-        stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
-        run_name = train_cfg.runner.run_name
-        log_dir = root / (f"{stamp}_{run_name}" if run_name else stamp)
-        suffix = 1
-        while log_dir.exists():  # never write into an existing run
-            log_dir = log_dir.with_name(f"{log_dir.name.split('__')[0]}__{suffix}")
-            suffix += 1
-        save_configs(log_dir, resolve_name(name), env.cfg, train_cfg, str(env.device))
-    runner = OnPolicyRunner(env, rsl_rl_cfg, str(log_dir) if log_dir else None,
-                            device=str(env.device))
-    defer_episode_bookkeeping(runner.logger)
+        train_cfg.runner.run_name = train_cfg.runner.run_name or run_name_of(resume_path.parent)
+    log_dir = new_run_dir(root, train_cfg.runner.run_name) if write_logs else None
+    runner = Runner(env, rsl_rl_cfg, str(log_dir) if log_dir else None, device=str(env.device))
     if resume_path is not None:
-        load_checkpoint(runner, resume_path)
-        print(f"resumed from {resume_path}")
+        runner.resume_from(resume_path)
+        print(f"resumed from {resume_path}: iteration {runner.current_learning_iteration} is next")
+    if log_dir is not None:
+        save_configs(log_dir, resolve_name(name), env.cfg, train_cfg, str(env.device), resume_path)
     return runner, train_cfg, log_dir
-
-
-def load_checkpoint(runner, path: Path) -> None:
-    try:
-        runner.load(str(path), map_location=str(runner.device))
-    except (RuntimeError, KeyError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise TaskError(
-            f"checkpoint {path} does not fit this task's networks ({first[:160]}); "
-            "load a run trained with the same task and observation/network config"
-        ) from exc
-    except Exception as exc:
-        raise TaskError(f"cannot read checkpoint {path}: {type(exc).__name__}: {exc}") from exc

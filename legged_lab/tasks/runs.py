@@ -1,0 +1,244 @@
+"""The runner behind every run: rsl-rl's OnPolicyRunner with checkpoints a kill cannot break.
+
+- Checkpoints are written to a temporary file in the run folder and renamed over the final name
+  (``os.replace``), so a process killed at any moment leaves every earlier checkpoint readable.
+- A checkpoint carries the env's curriculum state (the terrain levels), which ``resume_from`` restores
+  together with rsl-rl's networks, optimizer and iteration count.
+- A checkpoint that cannot be read is reported as corrupt, one that reads but does not match the
+  networks as not fitting them: both are ``TaskError`` (one line, exit 2, in the scripts).
+- SIGINT / SIGTERM during ``learn`` finish the iteration in progress, save it, flush tensorboard and
+  raise ``TrainingStopped``; a second signal before that iteration ends aborts at once.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import threading
+from contextlib import contextmanager
+from datetime import datetime
+from pathlib import Path
+
+import torch
+from rsl_rl.runners import OnPolicyRunner
+
+from legged_lab.tasks.episode_stats import defer_episode_bookkeeping
+from legged_lab.tasks.registry import TaskError
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class TrainingStopped(Exception):
+    """Training ended early on a signal: after saving ``checkpoint`` (None where this process writes no logs), or
+    ``aborted`` at once by a second signal."""
+
+    def __init__(self, signum: int, iteration: int, checkpoint: Path | None = None, aborted: bool = False,
+                 newest: Path | None = None) -> None:
+        self.signum, self.checkpoint = signum, checkpoint
+        name = signal.Signals(signum).name
+        if aborted:
+            message = f"aborted by a second {name}: " + (f"newest checkpoint {newest}" if newest is not None
+                                                           else "no checkpoint saved in this run")
+        else:
+            message = f"stopped by {name} after iteration {iteration}" + (f": saved {checkpoint}" if checkpoint else "")
+        super().__init__(message)
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum  # the shell's code for a process ended by this signal
+
+
+class _Stop(BaseException):
+    """Unwinds rsl-rl's training loop (a BaseException, so that no ``except Exception`` there swallows it)."""
+
+    def __init__(self, signum: int, at_once: bool) -> None:
+        super().__init__(signum)
+        self.signum, self.at_once = signum, at_once
+
+
+def atomic_save(obj, path: str | os.PathLike) -> None:
+    """``torch.save`` into a temporary file beside ``path``, then rename it over ``path``."""
+    path = Path(path)
+    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(temporary, "wb") as f:
+            torch.save(obj, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(temporary, path)
+    finally:
+        temporary.unlink(missing_ok=True)
+
+
+def read_checkpoint(path: str | os.PathLike, map_location: str | None = None) -> dict:
+    """The state dict of an rsl-rl checkpoint; TaskError if the file is corrupt or not a checkpoint."""
+    try:
+        state = torch.load(path, weights_only=False, map_location=map_location)
+    except OSError as exc:
+        raise TaskError(f"cannot read checkpoint {path}: {exc.strerror or exc}") from exc
+    except Exception as exc:
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0].split(". ")[0]
+        raise TaskError(f"checkpoint {path} is corrupt or truncated ({first[:120]}); "
+                        "pick another with --checkpoint N") from exc
+    if not isinstance(state, dict) or "actor_state_dict" not in state:
+        raise TaskError(f"{path} is not an rsl-rl checkpoint (no actor_state_dict); pick another with --checkpoint N")
+    return state
+
+
+def curriculum_state(env) -> dict:
+    """What of the env's curriculum a checkpoint keeps: the terrain level of every world."""
+    levels = getattr(env, "terrain_levels", None)
+    return {"terrain_levels": levels.detach().cpu().clone()} if levels is not None else {}
+
+
+def restore_curriculum(env, infos: dict | None) -> None:
+    """Put the worlds back on the terrain levels a checkpoint saved, and the robots on those tiles."""
+    levels = (infos or {}).get("terrain_levels")
+    if levels is None or getattr(env, "terrain_levels", None) is None:
+        return
+    levels = levels.to(env.terrain_levels.device)
+    if levels.numel() != env.num_envs:  # another world count: each world draws one of the saved levels
+        levels = levels[torch.randint(levels.numel(), (env.num_envs,), device=levels.device)]
+    env.terrain_levels[:] = levels.clamp(0, env.max_terrain_level - 1)
+    env.env_origins[:] = env.terrain_origins[env.terrain_levels, env.terrain_types]
+    # This reset moves the robots, it does not end an episode the curriculum should judge.
+    ready, env._curriculum_ready = getattr(env, "_curriculum_ready", True), False
+    try:
+        env.reset()
+    finally:
+        env._curriculum_ready = ready
+
+
+class Runner(OnPolicyRunner):
+    """OnPolicyRunner with atomic checkpoints, curriculum state, clear load errors and stop signals."""
+
+    def __init__(self, env, train_cfg: dict, log_dir: str | None = None, device: str = "cpu") -> None:
+        super().__init__(env, train_cfg, log_dir, device)
+        self.newest_checkpoint: Path | None = None
+        self._stop_signal: int | None = None
+        self._saving = False
+        defer_episode_bookkeeping(self.logger)
+        log = self.logger.log
+
+        def log_then_stop_if_asked(*args, **kwargs):
+            log(*args, **kwargs)
+            signum = self._stop_requested()
+            if signum:  # the iteration is complete and logged
+                raise _Stop(signum, at_once=False)
+
+        self.logger.log = log_then_stop_if_asked
+
+    def save(self, path: str, infos: dict | None = None) -> None:
+        state = self.alg.save()
+        state["iter"] = self.current_learning_iteration
+        state["infos"] = {**curriculum_state(self.env), **(infos or {})}
+        atomic_save(state, path)
+        self.newest_checkpoint = Path(path)
+        self.logger.save_model(path, self.current_learning_iteration)
+
+    def load(self, path: str, load_cfg: dict | None = None, strict: bool = True,
+             map_location: str | None = None) -> dict | None:
+        return self._load_state(path, load_cfg, strict, map_location)["infos"]
+
+    def resume_from(self, path: str | os.PathLike) -> None:
+        """Continue the training a checkpoint saved: networks, optimizer, curriculum, and the iteration after
+        the checkpoint's."""
+        state = self._load_state(path)
+        self.current_learning_iteration = int(state["iter"]) + 1
+        restore_curriculum(self.env, state.get("infos"))
+
+    def _load_state(self, path, load_cfg=None, strict=True, map_location=None) -> dict:
+        state = read_checkpoint(path, map_location or str(self.device))
+        try:
+            load_iteration = self.alg.load(state, load_cfg, strict)
+        except (RuntimeError, KeyError, ValueError) as exc:
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            raise TaskError(
+                f"checkpoint {path} does not fit this task's networks ({first[:160]}); "
+                "load a run trained with the same task and observation/network config"
+            ) from exc
+        if load_iteration:
+            self.current_learning_iteration = state["iter"]
+        state.setdefault("infos", None)
+        return state
+
+    def learn(self, num_learning_iterations: int, init_at_random_ep_len: bool = False) -> None:
+        """rsl-rl's training loop; on SIGINT / SIGTERM it saves the finished iteration and raises
+        ``TrainingStopped`` (after a second signal: at once, without saving)."""
+        self._stop_signal, self._saving = None, False
+        with self._stop_signals_handled():
+            try:
+                super().learn(num_learning_iterations, init_at_random_ep_len)
+            except _Stop as stop:
+                self._saving = True  # further signals are ignored: saving and flushing take milliseconds
+                saved = None
+                if not stop.at_once and self.logger.writer is not None:
+                    saved = Path(self.logger.log_dir) / f"model_{self.current_learning_iteration}.pt"
+                    self.save(str(saved))
+                self._close_writer()
+                raise TrainingStopped(stop.signum, self.current_learning_iteration, saved, stop.at_once,
+                                      self.newest_checkpoint) from None
+
+    def _stop_requested(self) -> int:
+        """The stop signal received (0: none); under torchrun any rank's, so that all stop at the same iteration."""
+        if not self.is_distributed:
+            return self._stop_signal or 0
+        signum = torch.tensor([self._stop_signal or 0], device=self.device)
+        torch.distributed.all_reduce(signum, op=torch.distributed.ReduceOp.MAX)
+        return int(signum.item())
+
+    def _close_writer(self) -> None:
+        writer = self.logger.writer
+        if hasattr(writer, "close"):  # tensorboard's SummaryWriter, which rsl-rl leaves open
+            writer.close()
+        else:
+            self.logger.stop_logging_writer()  # rsl-rl's LogWriters (wandb, neptune)
+
+    @contextmanager
+    def _stop_signals_handled(self):
+        if threading.current_thread() is not threading.main_thread():  # signals reach the main thread only
+            yield
+            return
+
+        def handle(signum, frame):
+            if self._saving:
+                return
+            if self._stop_signal is not None:
+                raise _Stop(signum, at_once=True)
+            self._stop_signal = signum
+            name = signal.Signals(signum).name
+            # os.write, not print: a handler that prints while the loop prints raises a reentrant-call error
+            os.write(2, f"{name}: stopping after this iteration; send it again to abort at once\n".encode())
+
+        # A signal ignored on entry stays ignored (a shell's background job ignores SIGINT, as Python does then)
+        previous = {s: signal.signal(s, handle) for s in STOP_SIGNALS if signal.getsignal(s) is not signal.SIG_IGN}
+        try:
+            yield
+        finally:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
+
+
+RUN_STAMP = re.compile(r"\d{4}-\d{2}-\d{2}_\d{2}-\d{2}-\d{2}(?:_(?P<name>.*?))?(?:__\d+)?")
+
+
+def new_run_dir(root: Path, run_name: str = "") -> Path:
+    """``<root>/<date>_<time>_<run_name>``, with ``__N`` appended if that folder exists (not created here)."""
+    stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
+    run_dir = root / (f"{stamp}_{run_name}" if run_name else stamp)
+    suffix = 1
+    while run_dir.exists():  # never write into an existing run
+        run_dir = run_dir.with_name(f"{run_dir.name.split('__')[0]}__{suffix}")
+        suffix += 1
+    return run_dir
+
+
+def run_name_of(run_dir: Path) -> str:
+    """The run name a run folder was made with: its train_cfg.json's, else its folder name after the date stamp."""
+    try:
+        return str(json.loads((run_dir / "train_cfg.json").read_text())["runner"]["run_name"] or "")
+    except (OSError, ValueError, KeyError, TypeError):
+        match = RUN_STAMP.fullmatch(run_dir.name)
+        return (match.group("name") or "") if match else run_dir.name
