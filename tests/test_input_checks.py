@@ -4,11 +4,13 @@ Every mistake is one UserError naming the field and the fix; a script prints it 
 
 from __future__ import annotations
 
+import importlib.util
 import subprocess
 import sys
 import warnings
 from pathlib import Path
 
+import mujoco
 import pytest
 import torch
 
@@ -16,6 +18,7 @@ from legged_lab.envs.base import legged_robot
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.envs.base.legged_robot_config import TRAIN_RULES, LeggedRobotCfg, LeggedRobotCfgPPO, train_cfg_to_rsl_rl
 from legged_lab.envs.cubebot.cubebot import CubeBot
+from legged_lab.robots.description import RobotDescriptionError, UnlimitedJointWarning, build_robot
 from legged_lab.tasks import registry
 from legged_lab.utils import cli
 from legged_lab.utils.config import ConfigError, set_by_path
@@ -239,6 +242,106 @@ def test_cubebot_reward_corner_must_be_a_body():
         CubeBot(cfg, device="cpu")
     assert "asset.reward_corner" in str(info.value) and "'corner_8'" in str(info.value)
     assert "corner_0" in str(info.value)
+
+
+def _build(cfg, text: str, tmp_path):
+    path = tmp_path / "robot.urdf"
+    path.write_text(text)
+    cfg.asset.file = str(path)
+    return build_robot(cfg.asset, cfg.sim, cfg.terrain)
+
+
+@pytest.mark.parametrize("knee_type, knee_limit, missing", [
+    ("revolute", "", "no <limit>"),
+    ("revolute", '<limit effort="10" velocity="10"/>', "lower/upper"),
+    ("prismatic", '<limit lower="-0.1" upper="0.1" velocity="1"/>', "effort"),
+    ("revolute", '<limit lower="-1" upper="1" effort="10"/>', "velocity"),
+    ("continuous", "", "effort"),
+])
+def test_a_joint_without_limits_warns_by_default_and_can_be_refused(tmp_path, knee_type, knee_limit, missing):
+    cfg = TinyCfg()
+    text = tiny_urdf(knee_type, knee_limit)
+    with pytest.warns(UnlimitedJointWarning) as record:
+        _build(cfg, text, tmp_path)
+    message = str(record[0].message)
+    assert "'knee_joint'" in message and missing in message and "asset.unlimited_joints" in message
+    assert len(record) == 1  # the hip has its limits
+    cfg.asset.unlimited_joints = "error"
+    with pytest.raises(RobotDescriptionError, match=rf"'knee_joint'.*{missing}"):
+        _build(cfg, text, tmp_path)
+
+
+def test_a_continuous_joint_with_effort_and_velocity_is_unlimited_by_design(tmp_path):
+    cfg = TinyCfg()
+    cfg.asset.unlimited_joints = "error"
+    robot = _build(cfg, tiny_urdf("continuous", '<limit effort="10" velocity="10"/>'), tmp_path)
+    assert robot.joints.upper[1] == float("inf") and robot.joints.effort[1] == 10.0
+
+
+def test_unlimited_joints_takes_warn_or_error(tmp_path):
+    cfg = TinyCfg()
+    cfg.asset.unlimited_joints = "ignore"
+    with pytest.raises(ConfigError, match=r"asset\.unlimited_joints 'ignore'.*'warn', 'error'"):
+        _build(cfg, tiny_urdf(), tmp_path)
+
+
+def test_a_capsule_becomes_a_mujoco_capsule(tmp_path):
+    text = tiny_urdf(foot_shape='<capsule radius="0.03" length="0.2"/>', foot_visual=True)
+    model = _build(TinyCfg(), text, tmp_path).model
+    foot = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "foot")
+    geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == foot]
+    assert len(geoms) == 2  # collision and visual
+    for g in geoms:
+        assert model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE
+        assert model.geom_size[g][:2].tolist() == pytest.approx([0.03, 0.1])  # radius, half the cylinder length
+
+
+def test_an_unknown_shape_is_refused_with_the_supported_ones(tmp_path):
+    with pytest.raises(RobotDescriptionError) as info:
+        _build(TinyCfg(), tiny_urdf(foot_shape='<cone radius="0.03" length="0.2"/>'), tmp_path)
+    message = str(info.value)
+    assert "<cone>" in message and "'foot'" in message and "robot.urdf" in message
+    assert all(shape in message for shape in ("box", "cylinder", "sphere", "capsule", "mesh"))
+
+
+def _import_file(path: Path, name: str):
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_a_relative_asset_file_is_relative_to_the_config_that_set_it(tmp_path, monkeypatch):
+    robots, tasks, elsewhere = tmp_path / "robots", tmp_path / "tasks", tmp_path / "elsewhere"
+    for folder in (robots, tasks, elsewhere):
+        folder.mkdir()
+    (robots / "tiny.urdf").write_text(tiny_urdf())
+    (robots / "tiny_cfg.py").write_text(
+        "from legged_lab.envs.base.legged_robot_config import LeggedRobotCfg\n\n\n"
+        "class TinyFileCfg(LeggedRobotCfg):\n"
+        "    class asset(LeggedRobotCfg.asset):\n"
+        "        file = 'tiny.urdf'\n")
+    base = _import_file(robots / "tiny_cfg.py", "legged_lab_test_tiny_cfg")
+    (tasks / "derived_cfg.py").write_text(
+        "from legged_lab_test_tiny_cfg import TinyFileCfg\n\n\n"
+        "class DerivedCfg(TinyFileCfg):\n"
+        "    class asset(TinyFileCfg.asset):\n"
+        "        foot_name = 'foot'\n")
+    derived = _import_file(tasks / "derived_cfg.py", "legged_lab_test_derived_cfg")
+    monkeypatch.chdir(elsewhere)
+    try:
+        for cfg in (base.TinyFileCfg(), derived.DerivedCfg()):  # the class that sets file is in robots/
+            assert build_robot(cfg.asset, cfg.sim, cfg.terrain).joints.names == ["hip_joint", "knee_joint"]
+        cfg = derived.DerivedCfg()
+        cfg.asset.file = "tiny.urdf"  # set on the config itself (as --set does): relative to the working directory
+        with pytest.raises(RobotDescriptionError, match=str(elsewhere / "tiny.urdf")):
+            build_robot(cfg.asset, cfg.sim, cfg.terrain)
+        cfg.asset.file = str(robots / "tiny.urdf")  # absolute: as it is
+        assert build_robot(cfg.asset, cfg.sim, cfg.terrain).model.njnt == 3
+    finally:
+        for name in ("legged_lab_test_tiny_cfg", "legged_lab_test_derived_cfg"):
+            sys.modules.pop(name, None)
 
 
 # ------------------------------------------------------------------------------------------------

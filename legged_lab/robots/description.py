@@ -12,6 +12,9 @@ import dataclasses
 import io
 import os
 import re
+import sys
+import warnings
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import mujoco
@@ -26,6 +29,16 @@ RESOURCES_DIR = ROOT_DIR / "resources" / "robots"
 
 class RobotDescriptionError(UserError, RuntimeError):
     """A robot file is missing or cannot be read. The message names the file and the fix."""
+
+
+class UnlimitedJointWarning(UserWarning):
+    """A joint the URDF gives no position range, effort or velocity limit (asset.unlimited_joints="warn")."""
+
+
+# URDF geometry elements MuJoCo's importer builds. <capsule> is not URDF but a common extension (Gazebo's),
+# which MuJoCo reads as its own capsule: radius, and length of the cylinder between the two half-spheres.
+SHAPES = ("box", "cylinder", "sphere", "capsule", "mesh")
+UNLIMITED_JOINTS = ("warn", "error")
 
 
 @dataclasses.dataclass
@@ -54,9 +67,26 @@ def resolve_path(path: str) -> Path:
     return Path(os.path.expanduser(text))
 
 
-def expand_to_urdf(path: str | Path, xacro_args: dict | None = None) -> str:
+def asset_path(asset_cfg) -> Path:
+    """The robot file of an asset config: ``asset.file`` expanded (resolve_path). A relative path is relative to
+    the Python file that defines the config class setting it, so that a robot file next to its config module is
+    found from any working directory; a value set on the config itself (--set) is relative to the working
+    directory, as a path on the command line is."""
+    if not asset_cfg.file:
+        raise RobotDescriptionError("asset.file is not set: give the robot's .urdf or .urdf.xacro file")
+    path = resolve_path(asset_cfg.file)
+    if path.is_absolute():
+        return path
+    if "file" not in vars(asset_cfg):
+        setter = next(cls for cls in type(asset_cfg).__mro__ if "file" in vars(cls))
+        module_file = getattr(sys.modules.get(setter.__module__), "__file__", None)
+        if module_file:  # (a class typed into an interactive session has none)
+            return Path(module_file).resolve().parent / path
+    return Path.cwd() / path
+
+
+def expand_to_urdf(path: Path, xacro_args: dict | None = None) -> str:
     """Return URDF text: xacro files are expanded with the ``xacro`` package, URDF files are read."""
-    path = resolve_path(str(path))
     if not path.is_file():
         raise RobotDescriptionError(
             f"robot file not found: {path} (set asset.file to an existing .urdf or .urdf.xacro file)"
@@ -72,15 +102,55 @@ def expand_to_urdf(path: str | Path, xacro_args: dict | None = None) -> str:
     return path.read_text()
 
 
-def read_joint_info(urdf: str, source: str = "<urdf>") -> tuple[dict[str, tuple[float, float, float, float]], str]:
-    """Validate URDF text with yourdfpy and read limits of the movable joints.
+@dataclasses.dataclass
+class UrdfJoint:
+    """A movable joint as the URDF gives it; a limit it does not give is infinite."""
 
-    Returns {joint name: (lower, upper, velocity, effort)} and the robot name.
+    kind: str  # "revolute", "continuous" or "prismatic"
+    lower: float
+    upper: float
+    velocity: float
+    effort: float
+    has_limit: bool  # the joint has a <limit> element
+
+    def unlimited(self) -> list[str]:
+        """The limits the URDF leaves out; a continuous joint has no position range by design."""
+        missing = [] if self.kind == "continuous" or np.isfinite([self.lower, self.upper]).all() else ["lower/upper"]
+        return missing + [name for name in ("effort", "velocity") if not np.isfinite(getattr(self, name))]
+
+
+# The limits of a joint MuJoCo makes from a URDF joint of another type (a planar one becomes slides and a hinge)
+NO_LIMITS = UrdfJoint("", -np.inf, np.inf, np.inf, np.inf, False)
+
+
+def _check_shapes(root: ET.Element, source: str) -> None:
+    """Every <geometry> holds a shape MuJoCo builds; <capsule> becomes <cylinder> in ``root``, which only
+    yourdfpy reads (for the joints), because it does not know capsules."""
+    for link in root.iter("link"):
+        for geometry in link.iter("geometry"):
+            for shape in geometry:
+                if shape.tag not in SHAPES:
+                    raise RobotDescriptionError(
+                        f"link '{link.get('name')}' in {source} has a <{shape.tag}> geometry, which MuJoCo cannot "
+                        f"build; use one of {', '.join(SHAPES)}")
+                if shape.tag == "capsule":
+                    shape.tag = "cylinder"
+
+
+def read_joint_info(urdf: str, source: str = "<urdf>") -> tuple[dict[str, UrdfJoint], str]:
+    """Validate URDF text (its shapes, then with yourdfpy) and read the limits of the movable joints.
+
+    Returns {joint name: UrdfJoint} and the robot name.
     """
     import yourdfpy
 
     try:
-        robot = yourdfpy.URDF.load(io.BytesIO(urdf.encode()), load_meshes=False, build_scene_graph=False)
+        root = ET.fromstring(urdf)
+    except ET.ParseError as exc:
+        raise RobotDescriptionError(f"malformed URDF in {source}: {exc}") from exc
+    _check_shapes(root, source)
+    try:
+        robot = yourdfpy.URDF.load(io.BytesIO(ET.tostring(root)), load_meshes=False, build_scene_graph=False)
     except Exception as exc:
         raise RobotDescriptionError(f"malformed URDF in {source}: {exc}") from exc
     info = {}
@@ -92,8 +162,25 @@ def read_joint_info(urdf: str, source: str = "<urdf>") -> tuple[dict[str, tuple[
         upper = np.inf if joint.type == "continuous" or limit is None or limit.upper is None else limit.upper
         velocity = np.inf if limit is None or not limit.velocity else limit.velocity
         effort = np.inf if limit is None or not limit.effort else limit.effort
-        info[joint.name] = (float(lower), float(upper), float(velocity), float(effort))
+        info[joint.name] = UrdfJoint(joint.type, float(lower), float(upper), float(velocity), float(effort),
+                                     limit is not None)
     return info, robot.robot.name
+
+
+def _check_limits(joints: dict[str, UrdfJoint], source: str, policy: str) -> None:
+    """Warn about (policy "warn") or refuse ("error") joints without a range, effort or velocity limit: such a
+    joint turns any distance, a PD loop drives it with unlimited torque, dof_vel_limits never pays."""
+    for name, joint in joints.items():
+        missing = joint.unlimited()
+        if not missing:
+            continue
+        what = "no <limit>" if not joint.has_limit else f"a <limit> without {', '.join(missing)}"
+        message = (f"joint '{name}' ({joint.kind}) in {source} has {what}: {', '.join(missing)} unlimited; give the "
+                   "limits in the URDF (a joint that turns freely is type continuous)")
+        if policy == "error":
+            raise RobotDescriptionError(f"{message}, or set asset.unlimited_joints=warn to load it anyway")
+        warnings.warn(f"{message}; asset.unlimited_joints=error refuses such a robot", UnlimitedJointWarning,
+                      stacklevel=3)
 
 
 def _urdf_to_spec(urdf: str, source: str) -> mujoco.MjSpec:
@@ -113,9 +200,12 @@ MESH_TYPES = ("plane", "heightfield")
 
 def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -> RobotModel:
     """Build the compiled MuJoCo model of one world: robot, floor, motors, camera, options."""
-    urdf = expand_to_urdf(asset_cfg.file, getattr(asset_cfg, "xacro_args", None))
-    source = str(resolve_path(asset_cfg.file))
+    policy = choice("asset.unlimited_joints", asset_cfg.unlimited_joints, UNLIMITED_JOINTS)
+    path = asset_path(asset_cfg)
+    urdf = expand_to_urdf(path, getattr(asset_cfg, "xacro_args", None))
+    source = str(path)
     limits, robot_name = read_joint_info(urdf, source)
+    _check_limits(limits, source, policy)
     spec = _urdf_to_spec(urdf, source)
     spec.modelname = asset_cfg.name or robot_name
 
@@ -141,7 +231,7 @@ def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -
     joint_names, lower, upper, velocity, effort = [], [], [], [], []
     for name in movable:
         joint = spec.joint(name)
-        lo, hi, vel, eff = limits.get(name, (-np.inf, np.inf, np.inf, np.inf))
+        limit = limits.get(name, NO_LIMITS)
         joint.armature = asset_cfg.armature
         joint.damping = [asset_cfg.joint_damping, 0.0, 0.0]
         joint.frictionloss = asset_cfg.joint_friction
@@ -150,10 +240,10 @@ def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -
         motor.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
         motor.gear[0] = 1.0
         joint_names.append(name)
-        lower.append(lo)
-        upper.append(hi)
-        velocity.append(vel)
-        effort.append(eff)
+        lower.append(limit.lower)
+        upper.append(limit.upper)
+        velocity.append(limit.velocity)
+        effort.append(limit.effort)
 
     opt = spec.option
     opt.timestep = sim_cfg.dt

@@ -103,7 +103,9 @@ class LeggedRobotCfg(BaseConfig):
         decimation = 4  # physics steps per policy step (policy dt = decimation * sim.dt)
 
     class asset:
-        file = ""  # robot .urdf or .urdf.xacro; {LEGGED_LAB_ROBOTS} expands to resources/robots
+        # robot .urdf or .urdf.xacro; {LEGGED_LAB_ROBOTS} expands to resources/robots; a relative path is relative to
+        # the Python file of the config class that sets it (to the working directory when set with --set)
+        file = ""
         name = ""  # MuJoCo model name; empty: the URDF's robot name
         xacro_args = {}  # xacro argument name -> value, for a .xacro file
         # substring of the foot body names (feet_air_time, stumble, feet_contact_forces); "" or None: no feet
@@ -115,6 +117,8 @@ class LeggedRobotCfg(BaseConfig):
         armature = 0.0  # kg m^2, reflected rotor inertia added to every joint
         joint_damping = 0.0  # N m s/rad, passive damping of every joint
         joint_friction = 0.0  # N m, dry friction (MuJoCo frictionloss) of every joint
+        # a URDF joint without a range (revolute, prismatic), effort or velocity limit: "warn" and load it, or "error"
+        unlimited_joints = "warn"
 
     class domain_rand:
         randomize_friction = True  # draw one friction coefficient per world at start-up
