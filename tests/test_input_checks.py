@@ -97,6 +97,7 @@ def test_cubebot_corner_start_fraction_is_a_share(no_robot, value):
 
 BAD_TRAIN_VALUES = [
     ("runner.num_steps_per_env", 0, "integer >= 1"),
+    ("runner.max_iterations", 0, "integer >= 1"),
     ("runner.save_interval", 0, "integer >= 1"),
     ("algorithm.num_learning_epochs", 0, "integer >= 1"),
     ("algorithm.num_mini_batches", -1, "integer >= 1"),

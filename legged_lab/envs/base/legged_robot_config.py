@@ -332,7 +332,7 @@ ENV_RULES = (
 
 TRAIN_RULES = (
     ("runner.num_steps_per_env", POSITIVE_INT),
-    ("runner.max_iterations", NON_NEGATIVE_INT),
+    ("runner.max_iterations", POSITIVE_INT),
     ("runner.save_interval", POSITIVE_INT),
     ("actor.hidden_dims", POSITIVE_INTS),
     ("actor.distribution_cfg.init_std", POSITIVE),
