@@ -24,7 +24,10 @@ class TrainedPolicy:
 
 def judged_cfgs(args, keep_training_aids: bool = False):
     """The task's env and train configs as play and evaluation use them: without the training aids its
-    env class names (``without_training_aids``), then the command line's flags and ``--set`` (which win)."""
+    env class names (``without_training_aids``), then the command line's flags and ``--set`` (which win).
+    A task no loaded file registers is looked up in the runs, which record the config file that registered it."""
+    registry.load_task_file_of_run(args.task, getattr(args, "log_root", None), getattr(args, "experiment_name", None),
+                                   getattr(args, "load_run", None))
     env_cfg, train_cfg = registry.get_cfgs(args.task)
     if not keep_training_aids:
         registry.get_task(args.task).env_class.without_training_aids(env_cfg)
@@ -50,7 +53,7 @@ def load_trained(args, prepare_env_cfg: Callable | None = None, keep_training_ai
         prepare_env_cfg(env_cfg)
     env, _ = registry.make_env(args.task, args, env_cfg=env_cfg, seed=train_cfg.seed)
     runner, _, _ = registry.make_alg_runner(env, args.task, args, train_cfg=train_cfg, write_logs=False)
-    registry.load_checkpoint(runner, path)
+    runner.load(str(path))  # TaskError: corrupt, or not this task's networks
     policy = runner.get_inference_policy(str(env.device))
     print(f"loaded {path}")
     return TrainedPolicy(env, runner, policy, path)
