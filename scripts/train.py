@@ -24,11 +24,12 @@ import argparse
 import sys
 import time
 
+from legged_lab.envs.base.legged_robot_config import TRAIN_RULES
 from legged_lab.tasks import registry
 from legged_lab.tasks.runs import TrainingStopped
 from legged_lab.utils import distributed
 from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
-from legged_lab.utils.config import ConfigError
+from legged_lab.utils.validation import check_values
 
 
 def train(args) -> None:
@@ -37,9 +38,7 @@ def train(args) -> None:
     env_cfg, train_cfg = registry.get_cfgs(args.task)
     info = distributed.rank_info() if args.distributed else distributed.RankInfo()
     registry.update_cfgs_from_args(env_cfg, train_cfg, args)  # --seed and --set train.seed=N alike
-    if train_cfg.runner.max_iterations < 1:
-        raise ConfigError(f"runner.max_iterations is {train_cfg.runner.max_iterations}: train at least 1 iteration "
-                          "(--max_iterations N)")
+    check_values(train_cfg, TRAIN_RULES)  # before the env is built: a bad --max_iterations fails at once
     distributed.configure(args, train_cfg, info)
     device = args.device or registry.default_device()
     args.device = device

@@ -208,7 +208,7 @@ def test_no_iterations_is_one_line_and_writes_nothing(tmp_path, flag):
     args = ("--set", flag) if flag.startswith("runner.") else (flag,)
     line = one_error_line(run_script("train.py", "--task=anymal_flat", "--device=cpu", "--num_envs=2", *args,
                                      f"--log_root={tmp_path}"))
-    assert "max_iterations" in line and "at least 1" in line, line
+    assert "max_iterations" in line and "integer >= 1" in line, line
     assert not any(tmp_path.iterdir())
 
 
