@@ -113,12 +113,12 @@ def _run_args(num_envs: int, device: str, overrides: list[str]) -> SimpleNamespa
     return SimpleNamespace(device=device, seed=None, headless=True, num_envs=num_envs, set=list(overrides))
 
 
-def _random_step(env, diverged: torch.Tensor):
+def _random_step(env, unstable: torch.Tensor):
     actions = torch.empty(env.num_envs, env.num_actions, device=env.device)
 
     def random_step():
         env.step(actions.uniform_(-1.0, 1.0))
-        diverged.add_(env.diverged.sum())
+        unstable.add_(env.unstable.sum())
     return random_step
 
 
@@ -153,8 +153,8 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
     if stages == ("physics",):
         return result
     env.reset()
-    diverged = torch.zeros((), device=dev)
-    random_step = _random_step(env, diverged)
+    unstable = torch.zeros((), device=dev)
+    random_step = _random_step(env, unstable)
     random_step()  # also captures the step graph
     _sync(dev)
     # Bytes the env holds: warp's pool (Model, Data, graphs) plus torch's allocations (env buffers).
@@ -174,7 +174,7 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
         def policy_step():
             with torch.inference_mode():
                 state["obs"], _, _, _ = env.step(runner.alg.act(state["obs"]))
-            diverged.add_(env.diverged.sum())
+            unstable.add_(env.unstable.sum())
 
         policy_step()
         rollout_step_s = _timed(policy_step, steps, dev) / steps
@@ -193,7 +193,7 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
             # The rest of an iteration after collecting its steps: PPO's update (and the storage work).
             "learn_s_estimate": max(iteration_s - collection_s, 0.0),
         })
-    result.update({"diverged_world_steps": float(diverged), "overflowed_worlds": int(env.sim.overflowed_worlds())})
+    result.update({"unstable_world_steps": float(unstable), "overflowed_worlds": int(env.sim.overflowed_worlds())})
     return result
 
 
@@ -281,7 +281,7 @@ def main() -> None:
         ("learn s", "learn_s_estimate", "9.3f"), ("warp ms", "warp_kernel_ms", "9.2f"),
         ("torch ms", "torch_kernel_ms", "9.2f"), ("step ms", "env_step_ms", "9.2f"),
         ("upd ms", "update_profiled_wall_ms", "9.1f"), ("upd krn ms", "update_torch_kernel_ms", "11.1f"),
-        ("MB/world", "env_memory_bytes_per_world", "10.3f"), ("diverged", "diverged_world_steps", "9.0f"),
+        ("MB/world", "env_memory_bytes_per_world", "10.3f"), ("unstable", "unstable_world_steps", "9.0f"),
     ]
     columns = [c for c in columns if c[1] in results[0]]
     lines = [f"{'task':<14}{'envs':>7}" + "".join(f"{h:>{f.split('.')[0]}}" for h, _, f in columns)]

@@ -358,7 +358,7 @@ def test_episodes_end_on_time_out_only(cube_env):
         else:
             assert torch.all(dones.bool()) and torch.all(time_outs)
     assert torch.all(resets == 1)
-    assert not env.diverged.any()
+    assert not env.unstable.any()
     assert torch.all(env.episode_length_buf == 0)
     assert float(extras["log"]["Episode/time_outs"]) == 1.0
 

@@ -1,4 +1,4 @@
-"""Observations, observation noise, velocity commands, diverged worlds and episode logs of anymal_flat.
+"""Observations, observation noise, velocity commands, unstable worlds and episode logs of anymal_flat.
 
 States are crafted by writing the simulator views (root pose/velocity, joint state) and the env's
 buffers, then calling the env's own pieces (``_refresh_base_state``, ``compute_observations``,
@@ -216,15 +216,15 @@ def test_heading_command(heading_env):
 
 
 # ------------------------------------------------------------------------------------------------
-# 4. diverged worlds
-def test_diverged_world(env):
+# 4. unstable worlds
+def test_unstable_world(env):
     env.episode_length_buf[:] = torch.tensor([5, 1000, 5, 1000])  # 1000 = max_episode_length
     env.sim.qvel[1, 0] = float("nan")
     env._refresh_base_state()
     env.check_termination()
-    assert env.diverged.tolist() == [False, True, False, False]
+    assert env.unstable.tolist() == [False, True, False, False]
     assert env.reset_buf.bool().tolist() == [False, True, False, True]
-    assert env.time_out_buf.tolist() == [False, False, False, True]  # a diverged world is no time-out
+    assert env.time_out_buf.tolist() == [False, False, False, True]  # an unstable world is no time-out
 
     assert torch.isnan(env._reward_tracking_lin_vel()[1])  # the NaN reaches the reward terms ...
     env.compute_reward()
@@ -241,19 +241,29 @@ def test_diverged_world(env):
         close(env.sim.qpos[w, :7], [0.0, 0.0, 0.6, 1.0, 0.0, 0.0, 0.0])
         close(env.dof_pos[w], DEFAULT_POSE)
         close(env.sim.qvel[w], [0.0] * 18)
-    assert env.extras["log"]["Sim/diverged_worlds"] == 1
+    assert env.extras["log"]["Episode/unstable_resets"] == 1
     assert env.extras["log"]["Episode/time_outs"] == 0.25
     assert env.episode_length_buf.tolist() == [5, 0, 5, 0]
 
     env.step(torch.zeros(4, 12))  # the reset world steps normally again
     assert torch.isfinite(env.sim.qpos).all() and torch.isfinite(env.sim.qvel).all()
-    assert not env.diverged.any()
+    assert not env.unstable.any()
 
 
-def test_absurd_velocity_counts_as_diverged(env):
-    env.sim.qvel[2, 8] = 2.0e3  # finite but beyond 1e3
+def test_absurd_velocity_or_penetration_counts_as_unstable(env):
+    env.sim.qvel[2, 8] = 2.0e3  # finite but beyond sim.unstable_speed (1000)
     env.check_termination()
-    assert env.diverged.tolist() == [False, False, True, False]
+    assert env.unstable.tolist() == [False, False, True, False]
+    env.reset_idx(env.reset_buf.bool())
+    for _ in range(60):  # dropped from 0.6 m, then standing: feet a few mm into the floor, far from the bound
+        env.step(torch.zeros(4, 12))
+    depth = env.sim.deepest_penetration()
+    assert ((depth > 1e-4) & (depth < 0.02)).all(), depth
+    assert not env.unstable.any()
+    env.cfg.sim.unstable_penetration = float(depth[3]) - 1e-6  # world 3's contact is now too deep
+    env.check_termination()
+    assert env.unstable[3] and env.unstable.sum() >= 1
+    env.cfg.sim.unstable_penetration = 0.25
 
 
 # ------------------------------------------------------------------------------------------------
@@ -261,7 +271,7 @@ def test_absurd_velocity_counts_as_diverged(env):
 def test_episode_log(env):
     env.step(torch.zeros(4, 12))
     log = env.extras["log"]
-    assert set(log) == {f"Episode_Reward/{k}" for k in REWARD_TERMS} | {"Episode/time_outs", "Sim/diverged_worlds"}
+    assert set(log) == {f"Episode_Reward/{k}" for k in REWARD_TERMS} | {"Episode/time_outs", "Episode/unstable_resets"}
 
     env.episode_sums["tracking_lin_vel"][:] = T([20.0, 10.0, 0.0, 0.0])
     env.reset_idx(torch.ones(4, dtype=torch.bool))

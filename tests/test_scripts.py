@@ -279,7 +279,7 @@ def test_benchmark_prints_one_table_and_writes_json_and_plot(tmp_path):
             assert r[key] > 0.0, key
         assert r["ceiling_env_steps_per_s"] == pytest.approx(r["physics_steps_per_s"] / r["decimation"])
         assert r["env_to_ceiling"] == pytest.approx(r["env_steps_per_s"] / r["ceiling_env_steps_per_s"])
-        assert r["diverged_world_steps"] == 0 and r["overflowed_worlds"] == 0
+        assert r["unstable_world_steps"] == 0 and r["overflowed_worlds"] == 0
         assert r["update_profiled_wall_ms"] > 0.0  # --profile timed one PPO update on its own
         assert r["profiled_wall_ms"] > 0.0 and r["torch_kernels"] >= 0
     # The profiles run after every timed run, so the profiler cannot slow a timing.

@@ -190,6 +190,12 @@ class Simulator:
         self.xquat = t(self.d.xquat)  # (N, nbody, 4)
         self.cfrc_ext = t(self.d.cfrc_ext)  # (N, nbody, 6): (torque, force) on each body, world frame
         self.overflow = t(self.d.overflow)
+        # Contacts of the last physics step, all worlds in one list (the first nacon entries are in use).
+        self._contact_dist = t(self.d.contact.dist)
+        self._contact_world = t(self.d.contact.worldid)
+        self._nacon = t(self.d.nacon)
+        self._contact_slots = torch.arange(self._contact_dist.shape[0], device=self._contact_dist.device)
+        self._deepest = torch.zeros(num_worlds, device=self._contact_dist.device)
         # Control.
         self.joint_target = t(self._target)  # P: positions, V: velocities, T: torques
         self.torques = t(self._torques)  # torques applied in the last substep
@@ -296,6 +302,13 @@ class Simulator:
         """Recompute derived quantities (positions, contacts, forces) from qpos/qvel without stepping."""
         with wp.ScopedDevice(self.wp_device):
             mjw.forward(self.m, self.d)
+
+    def deepest_penetration(self) -> torch.Tensor:
+        """Per world, the deepest penetration of its contacts in the last physics step (m; 0 without contacts).
+        Tensor work only: no host sync, so it runs inside a captured step."""
+        in_use = self._contact_slots < self._nacon
+        depth = torch.where(in_use, -self._contact_dist, 0.0).clamp(min=0.0)
+        return self._deepest.zero_().scatter_reduce_(0, self._contact_world.long(), depth, "amax")
 
     def overflowed_worlds(self) -> torch.Tensor:
         """Number of worlds whose contact or constraint buffers overflowed (a tensor; no host sync)."""

@@ -201,7 +201,8 @@ class LeggedRobot(VecEnv):
         self.rew_buf = torch.zeros(n, device=dev)
         self.reset_buf = torch.ones(n, dtype=torch.long, device=dev)
         self.time_out_buf = torch.zeros(n, dtype=torch.bool, device=dev)
-        self.diverged = torch.zeros(n, dtype=torch.bool, device=dev)
+        self.unstable = torch.zeros(n, dtype=torch.bool, device=dev)  # reset this step: non-finite or out of bounds
+        self.unstable_resets = torch.zeros((), dtype=torch.long, device=dev)  # unstable worlds reset since the start
         self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
         self.common_step_counter = 0
         self._nonfinite_seen = torch.zeros((), dtype=torch.bool, device=dev)
@@ -438,7 +439,7 @@ class LeggedRobot(VecEnv):
         if bool(self._nonfinite_seen):
             raise ValueError(
                 f"non-finite rewards or observations within the last {self.cfg.sim.overflow_check_interval} steps "
-                "(diverged worlds are reset, so a reward or observation term produced NaN/inf); "
+                "(unstable worlds are reset, so a reward or observation term produced NaN/inf); "
                 "run with --set train.runner.check_for_nan=True to stop at the first such step")
 
     def _post_physics_step_callback(self) -> None:
@@ -472,18 +473,22 @@ class LeggedRobot(VecEnv):
             contact = torch.any(torch.norm(forces, dim=-1) > 1.0, dim=1)
         else:
             contact = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
-        # A world whose physics diverged (non-finite or absurd state) ends its episode; it is reset below.
-        # (NaN and inf fail "< 1e3", so that test also catches non-finite velocities.)
-        self.diverged[:] = ~(torch.isfinite(self.sim.qpos).all(dim=1) & (self.sim.qvel.abs() < 1e3).all(dim=1))
-        self.time_out_buf[:] = (self.episode_length_buf >= self.max_episode_length) & ~self.diverged
-        self.reset_buf[:] = contact | self.time_out_buf | self.diverged
+        # An unstable world (non-finite state, absurd speed or penetration) ends its episode and is reset below.
+        # (NaN fails "<", so the speed test also catches non-finite velocities.)
+        bounds = self.cfg.sim
+        stable = torch.isfinite(self.sim.qpos).all(dim=1) & (self.sim.qvel.abs() < bounds.unstable_speed).all(dim=1)
+        stable &= self.sim.deepest_penetration() < bounds.unstable_penetration
+        self.unstable[:] = ~stable
+        self.unstable_resets += self.unstable.sum()
+        self.time_out_buf[:] = (self.episode_length_buf >= self.max_episode_length) & ~self.unstable
+        self.reset_buf[:] = contact | self.time_out_buf | self.unstable
 
     def compute_reward(self) -> None:
         """Scaled terms into step_reward_matrix, their sum into rew_buf, and into the episode sums."""
         n_terms = len(self.reward_functions)
         if n_terms:
             terms = torch.stack([fn() for fn in self.reward_functions], dim=1) * self._reward_scale_vec
-            terms.masked_fill_(self.diverged.unsqueeze(1), 0.0)
+            terms.masked_fill_(self.unstable.unsqueeze(1), 0.0)
             self.step_reward_matrix[:, :n_terms] = terms
             self.rew_buf[:] = terms.sum(dim=1)
         else:
@@ -530,7 +535,7 @@ class LeggedRobot(VecEnv):
         log = {f"Episode_Reward/{key}": means[i] for i, key in enumerate(self._logged_names)
                if key in self.reward_scales}
         log["Episode/time_outs"] = self.time_out_buf.float().mean()
-        log["Sim/diverged_worlds"] = self.diverged.float().sum()
+        log["Episode/unstable_resets"] = self.unstable.float().sum()  # per step; rsl-rl logs its mean
         if self.heightfield:
             log["Episode/terrain_level"] = self.terrain_levels.float().mean()
         self.extras["log"] = log

@@ -205,6 +205,10 @@ class LeggedRobotCfg(BaseConfig):
         use_cuda_graph = True  # CUDA: replay each control step (decimation physics steps) and reset as CUDA graphs
         capture_env_step = True  # CUDA: capture the whole env step (physics and torch work) as one CUDA graph
         overflow_check_interval = 500  # env steps between host checks of contact overflow and non-finite values
+        # A world beyond these bounds (or with a non-finite state) is unstable: reset in the same step, its
+        # rewards zeroed, counted in Episode/unstable_resets. Real robots stay far below both.
+        unstable_speed = 1000.0  # m/s or rad/s: largest joint or base speed of a stable world
+        unstable_penetration = 0.25  # m: deepest contact penetration of a stable world
 
 
 class LeggedRobotCfgPPO(BaseConfig):
@@ -328,6 +332,8 @@ ENV_RULES = (
     ("sim.nconmax", NON_NEGATIVE_INT),
     ("sim.njmax", NON_NEGATIVE_INT),
     ("sim.overflow_check_interval", POSITIVE_INT),
+    ("sim.unstable_speed", POSITIVE),
+    ("sim.unstable_penetration", POSITIVE),
 )
 
 TRAIN_RULES = (
