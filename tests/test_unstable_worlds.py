@@ -75,3 +75,15 @@ def test_no_nan_reaches_the_ppo_update(tmp_path):
     assert int(env.unstable_resets) == 3
     assert checked == [True, True, True]
     assert all(torch.isfinite(p).all() for p in runner.alg.actor.parameters())
+
+
+def test_soak_reports_unstable_resets_and_no_nan_to_the_learner():
+    from conftest import load_benchmark
+
+    soak = load_benchmark("soak").soak
+    # A speed bound that actions at their limits exceed: many worlds are reset, none reaches the learner broken.
+    result = soak("anymal_flat", env_steps=4 * 40, num_envs=4, device="cpu", overrides=["sim.unstable_speed=2.0"],
+                  report_every=4 * 20)
+    assert result["env_steps"] == 160 and len(result["reports"]) == 2
+    assert result["unstable_resets"] > 0 and result["nonfinite_to_learner"] == 0
+    assert result["rss_mb"] > 0 and "memory_growth_mb" in result
