@@ -22,11 +22,10 @@ from pathlib import Path
 import torch
 
 from legged_lab.envs.base.legged_robot_config import LeggedRobotCfgPPO, train_cfg_to_rsl_rl
-from legged_lab.robots.description import ROOT_DIR
 from legged_lab.utils.config import apply_overrides, class_to_dict
 from legged_lab.utils.errors import UserError
 
-DEFAULT_LOG_ROOT = ROOT_DIR / "logs"
+DEFAULT_LOG_ROOT = Path("logs")  # under the working directory; --log_root overrides
 
 
 class TaskError(UserError, LookupError):

@@ -27,7 +27,7 @@ def build_parser(description: str, default_task: str = "anymal_flat") -> argpars
     p.add_argument("--seed", type=int, help="random seed")
     p.add_argument("--max_iterations", type=int, help="training iterations")
     p.add_argument("--device", type=str, help="cpu, cuda or cuda:N (default: cuda when present)")
-    p.add_argument("--log_root", type=str, help="root folder of the runs (default: <repo>/logs)")
+    p.add_argument("--log_root", type=str, help="root folder of the runs (default: logs/ under the working directory)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override any config field by dotted path, e.g. --set rewards.scales.torques=-1e-4")
     return p
