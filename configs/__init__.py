@@ -1,3 +1,3 @@
 """Built-in tasks: one module per robot family, each with its config subclasses and register() calls."""
 
-from configs import anymal_c, cubebot  # noqa: F401
+from legged_lab.configs import anymal_c, cubebot  # noqa: F401

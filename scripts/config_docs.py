@@ -18,6 +18,8 @@ def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--check", action="store_true", help="exit 1 if the page differs from the generated text")
     args = p.parse_args(argv)
+    if not DOC_PATH.parent.is_dir():
+        sys.exit(f"error: {DOC_PATH.parent} not found: config_docs writes the docs of a source checkout")
     if args.check:
         if not check(DOC_PATH):
             print(f"{DOC_PATH.relative_to(DOC_PATH.parents[1])} is out of date: run python scripts/config_docs.py",

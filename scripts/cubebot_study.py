@@ -18,7 +18,7 @@ import sys
 import time
 from pathlib import Path
 
-from configs.cubebot import PENALTY_MULTIPLIERS
+from legged_lab.configs.cubebot import PENALTY_MULTIPLIERS
 from legged_lab.tasks import registry
 from legged_lab.utils.cli import run_or_exit
 from legged_lab.utils.config import apply_overrides

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from configs.anymal_c import AnymalCFlatCfg, AnymalCFlatCfgPPO
+from legged_lab.configs.anymal_c import AnymalCFlatCfg, AnymalCFlatCfgPPO
 from legged_lab.envs.base.legged_robot_config import LeggedRobotCfg
 from legged_lab.utils.config import (
     ConfigError,

@@ -271,7 +271,7 @@ def test_the_newest_run_is_the_one_with_the_newest_checkpoint(tmp_path):
 MY_ROBOT = """
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.tasks.registry import register
-from configs.anymal_c import AnymalCFlatCfg, AnymalCFlatCfgPPO
+from legged_lab.configs.anymal_c import AnymalCFlatCfg, AnymalCFlatCfgPPO
 
 
 class MyRobotCfgPPO(AnymalCFlatCfgPPO):

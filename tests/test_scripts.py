@@ -123,7 +123,7 @@ def test_missing_run_and_incompatible_checkpoint(trained_run, tmp_path):
 BUGGY_TERM = """
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.tasks.registry import register
-from configs.anymal_c import AnymalCFlatCfg, AnymalCFlatCfgPPO
+from legged_lab.configs.anymal_c import AnymalCFlatCfg, AnymalCFlatCfgPPO
 
 
 class BuggyRobot(LeggedRobot):

@@ -23,7 +23,11 @@ import numpy as np
 from legged_lab.utils.config import choice
 from legged_lab.utils.errors import UserError
 
-ROOT_DIR = Path(__file__).resolve().parents[2]
+_PACKAGE_DIR = Path(__file__).resolve().parents[1]
+# The folder that holds resources/robots/: the installed package (pyproject.toml ships the top-level resources/
+# folder as package data, legged_lab/resources), or the source checkout (an editable install, or the checkout on
+# sys.path). {LEGGED_LAB_ROOT} expands to it, {LEGGED_LAB_ROBOTS} to its resources/robots.
+ROOT_DIR = _PACKAGE_DIR if (_PACKAGE_DIR / "resources" / "robots").is_dir() else _PACKAGE_DIR.parent
 RESOURCES_DIR = ROOT_DIR / "resources" / "robots"
 
 

@@ -1,9 +1,10 @@
 """Task registry: a task name pairs an env class with an env config and a PPO config.
 
-Built-in tasks are registered by the modules of the top-level ``configs`` package; a user's own
-robot file registers its tasks the same way and is loaded with ``--config_file my_robot.py`` (after
-the built-ins, so that a name it takes twice is an error, not silently replaced). A run records the
-file that registered its task, so that play and evaluation find a user's task from its run.
+Built-in tasks are registered by the modules of ``legged_lab.configs`` (the top-level ``configs/``
+folder); a user's own robot file registers its tasks the same way and is loaded with ``--config_file
+my_robot.py`` (after the built-ins, so that a name it takes twice is an error, not silently replaced).
+A run records the file that registered its task, so that play and evaluation find a user's task from
+its run.
 """
 
 from __future__ import annotations
@@ -71,7 +72,7 @@ def _load_builtins() -> None:
     global _BUILTINS_LOADED
     if not _BUILTINS_LOADED:
         _BUILTINS_LOADED = True
-        importlib.import_module("configs")
+        importlib.import_module("legged_lab.configs")
 
 
 def load_config_file(path: str | os.PathLike) -> None:
