@@ -1,9 +1,10 @@
 """Task registry: a task name pairs an env class with an env config and a PPO config.
 
-Built-in tasks are registered by the modules of the top-level ``configs`` package; a user's own
-robot file registers its tasks the same way and is loaded with ``--config_file my_robot.py`` (after
-the built-ins, so that a name it takes twice is an error, not silently replaced). A run records the
-file that registered its task, so that play and evaluation find a user's task from its run.
+Built-in tasks are registered by the modules of ``legged_lab.configs`` (the top-level ``configs/``
+folder); a user's own robot file registers its tasks the same way and is loaded with ``--config_file
+my_robot.py`` (after the built-ins, so that a name it takes twice is an error, not silently replaced).
+A run records the file that registered its task, so that play and evaluation find a user's task from
+its run.
 """
 
 from __future__ import annotations
@@ -22,11 +23,10 @@ from pathlib import Path
 import torch
 
 from legged_lab.envs.base.legged_robot_config import LeggedRobotCfgPPO, train_cfg_to_rsl_rl
-from legged_lab.robots.description import ROOT_DIR
 from legged_lab.utils.config import apply_overrides, class_to_dict
 from legged_lab.utils.errors import UserError
 
-DEFAULT_LOG_ROOT = ROOT_DIR / "logs"
+DEFAULT_LOG_ROOT = Path("logs")  # under the working directory; --log_root overrides
 
 
 class TaskError(UserError, LookupError):
@@ -72,7 +72,7 @@ def _load_builtins() -> None:
     global _BUILTINS_LOADED
     if not _BUILTINS_LOADED:
         _BUILTINS_LOADED = True
-        importlib.import_module("configs")
+        importlib.import_module("legged_lab.configs")
 
 
 def load_config_file(path: str | os.PathLike) -> None:
