@@ -1,6 +1,6 @@
 """Plot training curves from tensorboard logs and print a short summary of each run.
 
-    python scripts/plot_training.py logs/flat_anymal_c/<run> --tags Episode_Reward/tracking_lin_vel Train/mean_reward
+    python scripts/plot_training.py logs/flat_anymal_c/<run> --tags Episode_Reward/tracking_lin_vel
     python scripts/plot_training.py m0=logs/cubebot_penalty_0/<run> m1=logs/cubebot_penalty_1/<run> -o curves.png
 """
 
@@ -12,20 +12,21 @@ from pathlib import Path
 
 import numpy as np
 
+from legged_lab.algorithms.rsl_rl_compat import TAGS
 from legged_lab.utils.cli import fail
 from legged_lab.utils.plots import plot_training, read_scalars
 
-DEFAULT_TAGS = ["Train/mean_reward", "Episode_Reward/tracking_lin_vel", "Perf/total_fps"]
+DEFAULT_TAGS = [TAGS["mean_reward"], "Episode_Reward/tracking_lin_vel", TAGS["fps"]]
 
 
 def summarize_run(run_dir: Path, scalars: dict, tags: list[str]) -> dict:
     out = {"run": str(run_dir)}
-    if "Perf/total_fps" in scalars:
-        steps, fps = scalars["Perf/total_fps"]
+    if TAGS["fps"] in scalars:
+        steps, fps = scalars[TAGS["fps"]]
         out["iterations"] = int(steps.max()) + 1
         out["mean_steps_per_s"] = float(np.mean(fps))
-    if "Perf/collection_time" in scalars and "Perf/learning_time" in scalars:
-        total = scalars["Perf/collection_time"][1].sum() + scalars["Perf/learning_time"][1].sum()
+    if TAGS["collection_time"] in scalars and TAGS["learning_time"] in scalars:
+        total = scalars[TAGS["collection_time"]][1].sum() + scalars[TAGS["learning_time"]][1].sum()
         out["train_seconds"] = float(total)
         out["iterations_per_s"] = out.get("iterations", 0) / float(total) if total else 0.0
     for tag in tags:
@@ -53,7 +54,7 @@ def main() -> None:
     for tag in args.tags:
         if tag not in known:
             near = difflib.get_close_matches(tag, sorted(known), n=1, cutoff=0.85)
-            if near:  # a typo, not a tag that a short run has not logged yet (Train/* needs finished episodes)
+            if near:  # a typo, not a tag that a short run has not logged yet (episode means need finished episodes)
                 fail(f"no run logs the tag '{tag}'; did you mean {near[0]}?")
             print(f"note: no run logs '{tag}' (yet): its panel stays empty")
     output = Path(args.output) if args.output else next(iter(runs.values())) / "plots" / "training.png"

@@ -1,22 +1,23 @@
-"""The sync-free episode bookkeeping logs exactly what rsl-rl's own does."""
+"""The runner's logger logs exactly what rsl-rl's own does, and calls its hook after each log."""
 
+import pytest
 import torch
-from rsl_rl.utils.logger import Logger
 
-from legged_lab.tasks.episode_stats import defer_episode_bookkeeping
+from legged_lab.algorithms.rsl_rl_compat import LOGGER_DEFERS_EPISODE_STATS, Logger
+from legged_lab.tasks.episode_stats import RunLogger
 
 
-def _logger(num_envs):
-    logger = Logger(log_dir=None, cfg={"algorithm": {}}, env_cfg={}, num_envs=num_envs, is_distributed=False,
-                    gpu_world_size=1, gpu_global_rank=0, device="cpu")
+def _logger(cls, num_envs):
+    logger = cls(log_dir=None, cfg={"algorithm": {}}, env_cfg={}, num_envs=num_envs, is_distributed=False,
+                 gpu_world_size=1, gpu_global_rank=0, device="cpu")
     logger.writer = object()  # rsl-rl only keeps episode statistics while it has a writer
     return logger
 
 
+@pytest.mark.skipif(LOGGER_DEFERS_EPISODE_STATS, reason="this rsl-rl's Logger defers the bookkeeping itself")
 def test_deferred_bookkeeping_matches_rsl_rl():
     torch.manual_seed(0)
-    reference, deferred = _logger(6), _logger(6)
-    defer_episode_bookkeeping(deferred)
+    reference, deferred = _logger(Logger, 6), _logger(RunLogger, 6)
     flushed = []
     for step in range(40):
         rewards = torch.randn(6)
@@ -34,3 +35,12 @@ def test_deferred_bookkeeping_matches_rsl_rl():
     assert torch.equal(deferred.cur_reward_sum, reference.cur_reward_sum)
     assert torch.equal(deferred.cur_episode_length, reference.cur_episode_length)
     assert len(deferred.ep_extras) == len(reference.ep_extras) == 40
+
+
+def test_after_log_runs_once_the_iteration_is_logged(monkeypatch):
+    logger = _logger(RunLogger, 2)
+    calls = []
+    monkeypatch.setattr(Logger, "log", lambda self, *a, **k: calls.append("log"))
+    logger.after_log = lambda: calls.append("after_log")
+    logger.log(it=0)
+    assert calls == ["log", "after_log"]

@@ -7,6 +7,7 @@ import pytest
 import torch
 from conftest import anymal_cfg
 
+from legged_lab.algorithms.rsl_rl_compat import losses_of
 from legged_lab.envs.base.legged_robot import LeggedRobot
 
 pytestmark = pytest.mark.skipif(not torch.cuda.is_available(), reason="CUDA graphs need a GPU")
@@ -71,9 +72,9 @@ def test_captured_ppo_update_matches_the_eager_one(obs_normalization):
     for round_ in range(2):
         eager.storage, captured.storage = copy.deepcopy(storage), copy.deepcopy(storage)
         torch.manual_seed(round_)
-        expected = eager.update()
+        expected = losses_of(eager.update())
         torch.manual_seed(round_)
-        got = captured.update()
+        got = losses_of(captured.update())
         assert captured._update_graph is not None
         assert got == pytest.approx(expected, rel=1e-4, abs=1e-6)
         assert captured.learning_rate == pytest.approx(eager.learning_rate, rel=1e-5)

@@ -5,11 +5,11 @@ from types import SimpleNamespace
 
 import pytest
 import torch
-from rsl_rl.algorithms import PPO
 from tensordict import TensorDict
 from torch.profiler import ProfilerActivity, profile
 
 from legged_lab.algorithms.ppo import SyncFreePPO
+from legged_lab.algorithms.rsl_rl_compat import PPO, losses_of
 
 NUM_ENVS, STEPS, OBS, ACTIONS = 16, 8, 10, 3
 
@@ -62,8 +62,13 @@ def test_update_matches_rsl_rl(desired_kl):
     expected = reference.update()
     torch.manual_seed(1)
     got = ours.update()
+    assert type(got) is type(expected)  # this rsl-rl version's return shape: losses (and statistics)
+    if isinstance(expected, tuple):
+        assert got[1].keys() == expected[1].keys()
+        for key in expected[1]:
+            assert got[1][key] == pytest.approx(expected[1][key], rel=1e-4), key
     for key in ("value", "surrogate", "entropy"):
-        assert got[key] == pytest.approx(expected[key], rel=1e-4, abs=1e-6), key
+        assert losses_of(got)[key] == pytest.approx(losses_of(expected)[key], rel=1e-4, abs=1e-6), key
     assert ours.learning_rate == pytest.approx(reference.learning_rate, rel=1e-5)
     if desired_kl == 1e-7:
         assert reference.learning_rate < 1e-3 / 1.5 ** 11  # the lr really moved, 12 mini-batches
@@ -194,9 +199,9 @@ def test_captured_update_matches_the_eager_one(monkeypatch, normalize_per_mini_b
     for round_ in range(2):  # the second update reuses the graph (same optimizer state tensors)
         eager.storage, captured.storage = copy.deepcopy(storage), copy.deepcopy(storage)
         torch.manual_seed(round_)
-        expected = eager.update()
+        expected = losses_of(eager.update())
         torch.manual_seed(round_)
-        got = captured.update()
+        got = losses_of(captured.update())
         assert got == pytest.approx(expected, rel=1e-5, abs=1e-7)
         assert captured.learning_rate == pytest.approx(eager.learning_rate, rel=1e-6)
         assert same_params(eager, captured, rtol=1e-5, atol=1e-7)

@@ -18,6 +18,7 @@ from types import SimpleNamespace
 import pytest
 import torch
 
+from legged_lab.algorithms.rsl_rl_compat import TAGS
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.tasks import registry
 from legged_lab.tasks.registry import TaskError
@@ -107,7 +108,7 @@ def test_a_signal_saves_the_current_iteration_and_exits_without_a_traceback(tmp_
     assert str(checkpoint) in saved[0]
     state = torch.load(checkpoint, weights_only=False)
     assert state["iter"] >= 1 and "actor_state_dict" in state and "optimizer_state_dict" in state
-    steps, _ = read_scalars(run)["Loss/learning_rate"]  # tensorboard was flushed up to that iteration
+    steps, _ = read_scalars(run)[TAGS["learning_rate"]]  # tensorboard was flushed up to that iteration
     assert steps.max() == state["iter"]
 
 

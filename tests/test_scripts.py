@@ -10,6 +10,8 @@ from pathlib import Path
 import pytest
 import torch
 
+from legged_lab.algorithms.rsl_rl_compat import TAGS
+
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "scripts"
 
@@ -309,10 +311,10 @@ def test_benchmark_bad_input_is_one_line_and_writes_nothing(tmp_path):
 
 def test_plot_training_plots_and_summarizes_a_run_and_names_a_mistyped_tag(trained_run, tmp_path):
     png = tmp_path / "curves.png"
-    out = run_script("plot_training.py", f"run={trained_run}", "-o", str(png), "--tags", "Train/mean_reward",
+    out = run_script("plot_training.py", f"run={trained_run}", "-o", str(png), "--tags", TAGS["mean_reward"],
                      "Episode_Reward/tracking_lin_vel")
     assert png.stat().st_size > 10_000 and "[run]" in out.stdout and "iterations: 2" in out.stdout
-    assert "note: no run logs 'Train/mean_reward' (yet)" in out.stdout  # no episode has ended in 2 iterations
+    assert f"note: no run logs '{TAGS['mean_reward']}' (yet)" in out.stdout  # no episode has ended in 2 iterations
     assert "Episode_Reward/tracking_lin_vel (last)" in out.stdout
     result = run_script("plot_training.py", str(trained_run), "-o", str(tmp_path / "x.png"), "--tags",
                         "Episode_Reward/tracking_lin_vell", check=False)

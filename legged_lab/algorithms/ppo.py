@@ -11,11 +11,12 @@ Here the adaptive learning rate is a device tensor that a fused Adam reads direc
 stay on the device and reach the host in one read at the end of the update, actions are sampled as
 ``mean + std * N(0, 1)`` (the same distribution), and the update refreshes the policy's distribution
 without sampling. The arithmetic of the update is rsl-rl's (``tests/test_ppo.py`` runs both from one
-state and compares).
+state and compares); what differs between rsl-rl versions comes from ``rsl_rl_compat``.
 
 With ``capture_update`` (CUDA only) each mini-batch step (forward, backward, gradient
 clipping, Adam step, learning-rate adaptation) is recorded once as a CUDA graph and replayed per
-mini-batch on static buffers, which removes the launch cost of its few hundred kernels.
+mini-batch on static buffers, which removes the launch cost of its few hundred kernels. Mini-batches of
+unequal sizes (rsl-rl 6, where num_mini_batches does not divide the rollout) run eagerly.
 
 Configurations this does not cover (recurrent models, RND, symmetry, multi-GPU, mixed precision)
 run rsl-rl's own update unchanged.
@@ -26,12 +27,16 @@ from __future__ import annotations
 from itertools import chain
 
 import torch
-from rsl_rl.algorithms import PPO
-from rsl_rl.modules.distribution import GaussianDistribution
-from rsl_rl.storage.rollout_storage import RolloutStorage
-from rsl_rl.utils import compile_model
 from tensordict import TensorDict
 
+from legged_lab.algorithms.rsl_rl_compat import (
+    PPO,
+    GaussianDistribution,
+    RolloutStorage,
+    compile_model,
+    mini_batch_permutation,
+    update_result,
+)
 from legged_lab.utils.errors import GraphCaptureError
 
 CAPTURE_DEVICES = ("cuda",)
@@ -105,15 +110,20 @@ class SyncFreePPO(PPO):
         self.transition.observations = obs
         return self.transition.actions
 
-    def update(self) -> dict[str, float]:
+    def update(self):
         if not self._sync_free():
             return super().update()
         self._lr.fill_(self.learning_rate)  # a checkpoint load or the user may have changed it
         for group in self.optimizer.param_groups:
             group["lr"] = self._lr
         self._sums.zero_()
+        indices = None
         if self.capture_update and torch.device(self.device).type in CAPTURE_DEVICES:
-            self._captured_update()
+            st = self.storage
+            indices = mini_batch_permutation(st.num_envs * st.num_transitions_per_env, self.num_mini_batches,
+                                             self.device)
+        if indices is not None:
+            self._captured_update(indices)
         else:
             for batch in self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs):
                 self.optimizer.zero_grad()
@@ -121,9 +131,10 @@ class SyncFreePPO(PPO):
 
         self._update_normalization_in_place(self.storage.observations.flatten(0, 1))
 
-        # The update's one host read: learning rate and mean losses together.
+        # The update's one host read: learning rate, mean losses and mean policy std together.
         num_updates = self.num_learning_epochs * self.num_mini_batches
-        lr, value, surrogate, entropy = torch.cat([self._lr.view(1), self._sums / num_updates]).tolist()
+        lr, value, surrogate, entropy, mean_std = torch.cat(
+            [self._lr.view(1), self._sums / num_updates, self.actor.output_std.detach().mean().view(1)]).tolist()
         self.learning_rate = lr
         for group in self.optimizer.param_groups:
             # Checkpoints keep rsl-rl's plain settings (a float lr, not capturable: loadable anywhere);
@@ -131,7 +142,7 @@ class SyncFreePPO(PPO):
             group["lr"] = lr
             group["capturable"] = False
         self.storage.clear()
-        return {"value": value, "surrogate": surrogate, "entropy": entropy}
+        return update_result(value, surrogate, entropy, lr, mean_std)
 
     def _update_normalization_in_place(self, obs) -> None:
         """rsl-rl's normalizer update, but every buffer stays the same tensor: EmpiricalNormalization
@@ -189,12 +200,10 @@ class SyncFreePPO(PPO):
 
     # ---------------------------------------------------------------------------------------------
     # captured update (capture_update=True, CUDA only)
-    def _captured_update(self) -> None:
+    def _captured_update(self, indices: torch.Tensor) -> None:
         """The eager loop's mini-batches, each gathered into static buffers and run as one CUDA graph
-        replay of _mini_batch_step (the same permutation as rsl-rl's generator: same RNG draw)."""
-        st = self.storage
-        mini_batch_size = st.num_envs * st.num_transitions_per_env // self.num_mini_batches
-        indices = torch.randperm(self.num_mini_batches * mini_batch_size, device=self.device)
+        replay of _mini_batch_step; ``indices`` is rsl-rl's generator's permutation (same RNG draw)."""
+        mini_batch_size = indices.numel() // self.num_mini_batches
         sources = self._flat_rollout()
         if self._update_graph is None or self._graph_state != self._optimizer_state_ids():
             self._capture_update(sources, indices[:mini_batch_size])

@@ -1,53 +1,66 @@
-"""rsl-rl's per-step episode bookkeeping without a host round trip per step.
+"""The runner's logger: rsl-rl's, with per-step episode bookkeeping that stays on the device and a hook
+after each iteration's log.
 
-rsl-rl's ``Logger.process_env_step`` finds the finished episodes with ``nonzero()`` and copies their
+rsl-rl 5.5's ``Logger.process_env_step`` finds the finished episodes with ``nonzero()`` and copies their
 returns and lengths to the host at every env step, which stalls the CPU until the GPU has finished
 that step, so the next step's launches cannot overlap with its physics. Here the per-step values stay
 on the device and reach the host in one copy per iteration, just before rsl-rl logs them; the
-numbers logged are the same (tests/test_episode_stats.py).
+numbers logged are the same (tests/test_episode_stats.py). rsl-rl 6 defers them itself.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import torch
 
+from legged_lab.algorithms.rsl_rl_compat import LOGGER_DEFERS_EPISODE_STATS, Logger
 
-def defer_episode_bookkeeping(logger) -> None:
-    """Replace ``logger.process_env_step`` with a sync-free one and flush it in ``logger.log``."""
-    if logger.cfg["algorithm"].get("rnd_cfg"):
-        return  # RND keeps extra buffers: leave rsl-rl's own bookkeeping
-    pending: list[tuple[torch.Tensor, torch.Tensor, torch.Tensor]] = []
 
-    def process_env_step(rewards, dones, extras, intrinsic_rewards=None) -> None:
-        if logger.writer is None:
+class RunLogger(Logger):
+    """rsl-rl's Logger; ``after_log`` (if set) is called once each iteration has been logged."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.after_log: Callable[[], None] | None = None
+        # RND keeps extra buffers: it keeps rsl-rl's own bookkeeping
+        self._defer = not LOGGER_DEFERS_EPISODE_STATS and not self.cfg["algorithm"].get("rnd_cfg")
+        self._pending: list[tuple[torch.Tensor, torch.Tensor, torch.Tensor]] = []
+
+    def process_env_step(self, *args, **kwargs) -> None:
+        if self._defer:
+            self._process_env_step_deferred(*args, **kwargs)
+        else:
+            super().process_env_step(*args, **kwargs)
+
+    def _process_env_step_deferred(self, rewards, dones, extras, intrinsic_rewards=None) -> None:
+        """rsl-rl 5.5's process_env_step, the finished episodes kept on the device until flushed."""
+        if self.writer is None:
             return
         if "episode" in extras:
-            logger.ep_extras.append(extras["episode"])
+            self.ep_extras.append(extras["episode"])
         elif "log" in extras:
-            logger.ep_extras.append(extras["log"])
-        logger.cur_reward_sum += rewards
-        logger.cur_episode_length += 1
+            self.ep_extras.append(extras["log"])
+        self.cur_reward_sum += rewards
+        self.cur_episode_length += 1
         done = dones > 0
-        pending.append((done, logger.cur_reward_sum.clone(), logger.cur_episode_length.clone()))
-        logger.cur_reward_sum.masked_fill_(done, 0.0)
-        logger.cur_episode_length.masked_fill_(done, 0.0)
+        self._pending.append((done, self.cur_reward_sum.clone(), self.cur_episode_length.clone()))
+        self.cur_reward_sum.masked_fill_(done, 0.0)
+        self.cur_episode_length.masked_fill_(done, 0.0)
 
-    def flush() -> None:
-        if not pending:
+    def flush_episode_stats(self) -> None:
+        """Move the episodes finished since the last flush into rsl-rl's buffers (one host copy)."""
+        if not self._pending:
             return
-        done = torch.stack([p[0] for p in pending])  # (steps, envs): row-major order = rsl-rl's order
-        returns = torch.stack([p[1] for p in pending])[done]
-        lengths = torch.stack([p[2] for p in pending])[done]
-        pending.clear()
-        logger.rewbuffer.extend(returns.cpu().tolist())
-        logger.lenbuffer.extend(lengths.cpu().tolist())
+        done = torch.stack([p[0] for p in self._pending])  # (steps, envs): row-major order = rsl-rl's order
+        returns = torch.stack([p[1] for p in self._pending])[done]
+        lengths = torch.stack([p[2] for p in self._pending])[done]
+        self._pending.clear()
+        self.rewbuffer.extend(returns.cpu().tolist())
+        self.lenbuffer.extend(lengths.cpu().tolist())
 
-    original_log = logger.log
-
-    def log(*args, **kwargs):
-        flush()
-        return original_log(*args, **kwargs)
-
-    logger.process_env_step = process_env_step
-    logger.log = log
-    logger.flush_episode_stats = flush
+    def log(self, *args, **kwargs) -> None:
+        self.flush_episode_stats()
+        super().log(*args, **kwargs)
+        if self.after_log is not None:
+            self.after_log()

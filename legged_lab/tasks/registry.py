@@ -288,7 +288,7 @@ def make_alg_runner(env, name: str, args=None, train_cfg: LeggedRobotCfgPPO | No
     runner = Runner(env, rsl_rl_cfg, str(log_dir) if log_dir else None, device=str(env.device))
     if resume_path is not None:
         runner.resume_from(resume_path)
-        print(f"resumed from {resume_path}: iteration {runner.current_learning_iteration} is next")
+        print(f"resumed from {resume_path}: iteration {runner.next_iteration} is next")
     if log_dir is not None:
         save_configs(log_dir, resolve_name(name), env.cfg, train_cfg, str(env.device), resume_path)
     return runner, train_cfg, log_dir

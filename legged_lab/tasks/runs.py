@@ -22,9 +22,9 @@ from datetime import datetime
 from pathlib import Path
 
 import torch
-from rsl_rl.runners import OnPolicyRunner
 
-from legged_lab.tasks.episode_stats import defer_episode_bookkeeping
+from legged_lab.algorithms.rsl_rl_compat import OnPolicyRunner, checkpoint_iteration, next_iteration, set_next_iteration
+from legged_lab.tasks.episode_stats import RunLogger
 from legged_lab.tasks.registry import TaskError
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -119,24 +119,30 @@ class Runner(OnPolicyRunner):
         self.newest_checkpoint: Path | None = None
         self._stop_signal: int | None = None
         self._saving = False
-        defer_episode_bookkeeping(self.logger)
-        log = self.logger.log
+        # rsl-rl's runner has no logger-class option; its Logger's constructor only sets up buffers, so it is
+        # built again as ours with the same arguments.
+        self.logger = RunLogger(log_dir=log_dir, cfg=self.cfg, env_cfg=self.env.cfg, num_envs=self.env.num_envs,
+                                is_distributed=self.is_distributed, gpu_world_size=self.gpu_world_size,
+                                gpu_global_rank=self.gpu_global_rank, device=self.device)
+        self.logger.after_log = self._stop_if_asked
 
-        def log_then_stop_if_asked(*args, **kwargs):
-            log(*args, **kwargs)
-            signum = self._stop_requested()
-            if signum:  # the iteration is complete and logged
-                raise _Stop(signum, at_once=False)
+    @property
+    def next_iteration(self) -> int:
+        """The iteration ``learn`` runs next."""
+        return next_iteration(self)
 
-        self.logger.log = log_then_stop_if_asked
+    def _stop_if_asked(self) -> None:
+        signum = self._stop_requested()
+        if signum:  # the iteration is complete and logged
+            raise _Stop(signum, at_once=False)
 
     def save(self, path: str, infos: dict | None = None) -> None:
         state = self.alg.save()
-        state["iter"] = self.current_learning_iteration
+        state["iter"] = checkpoint_iteration(self)
         state["infos"] = {**curriculum_state(self.env), **(infos or {})}
         atomic_save(state, path)
         self.newest_checkpoint = Path(path)
-        self.logger.save_model(path, self.current_learning_iteration)
+        self.logger.save_model(path, state["iter"])
 
     def load(self, path: str, load_cfg: dict | None = None, strict: bool = True,
              map_location: str | None = None) -> dict | None:
@@ -146,7 +152,7 @@ class Runner(OnPolicyRunner):
         """Continue the training a checkpoint saved: networks, optimizer, curriculum, and the iteration after
         the checkpoint's."""
         state = self._load_state(path)
-        self.current_learning_iteration = int(state["iter"]) + 1
+        set_next_iteration(self, int(state["iter"]) + 1)
         restore_curriculum(self.env, state.get("infos"))
 
     def _load_state(self, path, load_cfg=None, strict=True, map_location=None) -> dict:
