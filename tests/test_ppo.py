@@ -213,3 +213,22 @@ def test_captured_update_matches_the_eager_one(monkeypatch, normalize_per_mini_b
     captured.storage = copy.deepcopy(storage)
     captured.update()
     assert captured._update_graph is not graph
+
+
+def test_captured_update_with_an_uneven_split_matches_the_eager_one(monkeypatch):
+    """num_mini_batches not dividing the rollout: rsl-rl 5.5 drops the remainder (captured), 6 makes
+    mini-batches of unequal sizes (run eagerly); either way the eager update's result."""
+    import legged_lab.algorithms.ppo as ppo_module
+
+    monkeypatch.setattr(ppo_module, "CAPTURE_DEVICES", ("cpu",))
+    monkeypatch.setattr(ppo_module, "capture_cuda_graph", _fake_cuda_graph)
+    _, eager = _filled_pair(0.01)
+    _, captured = _filled_pair(0.01)
+    captured.capture_update = True
+    eager.num_mini_batches = captured.num_mini_batches = 3  # 128 samples
+    torch.manual_seed(0)
+    expected = losses_of(eager.update())
+    torch.manual_seed(0)
+    got = losses_of(captured.update())
+    assert got == pytest.approx(expected, rel=1e-5, abs=1e-7)
+    assert same_params(eager, captured, rtol=1e-5, atol=1e-7)
