@@ -1,0 +1,152 @@
+"""Time to a walking policy: how long from typing the training command to a policy that tracks its commands.
+
+    python scripts/time_to_walk.py --task=anymal_flat --seeds 1 2 3 4 5
+    python scripts/time_to_walk.py --task=anymal_flat --seeds 1 --device cpu --max_iterations 5   # a dry run
+
+Each seed runs ``scripts/train.py --task=<task> --headless --seed N`` in a fresh process, as a user would,
+timed from just before that process starts. After it ends, the run's tensorboard events give, for every
+threshold, the first iteration whose ``Episode_Reward/tracking_lin_vel`` reaches that fraction of the
+term's scale (rsl-rl logs the episode sum per second of episode, so perfect tracking logs the scale), its
+wall time from the start and the env steps taken until then. The set-up time is the one train.py prints
+(from the start of the env build to the first iteration). The JSON (--out) holds every seed's numbers,
+the card, the package versions and the commands.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import re
+import subprocess
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+TAG = "Episode_Reward/tracking_lin_vel"
+TRAIN = Path(__file__).resolve().with_name("train.py")
+SETUP_LINE = re.compile(r"logging to (?P<dir>.+?)\s+\(set-up took (?P<s>[0-9.]+) s\)")
+
+
+def read_tracking(run_dir: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(iterations, values, wall times) of the run's tracking term, from its tensorboard events."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(run_dir), size_guidance={"scalars": 0})
+    acc.Reload()
+    if TAG not in acc.Tags().get("scalars", []):
+        raise SystemExit(f"error: {run_dir} logged no {TAG}: time_to_walk needs a velocity-tracking task")
+    events = acc.Scalars(TAG)
+    return (np.array([e.step for e in events]), np.array([e.value for e in events]),
+            np.array([e.wall_time for e in events]))
+
+
+def first_crossings(run_dir: Path, start: float, thresholds: list[float]) -> dict:
+    """For each threshold: the first iteration at or above it, its wall time from ``start`` and env steps."""
+    env_cfg = json.loads((run_dir / "env_cfg.json").read_text())
+    train_cfg = json.loads((run_dir / "train_cfg.json").read_text())
+    scale = float(env_cfg["rewards"]["scales"]["tracking_lin_vel"])
+    steps_per_iteration = int(env_cfg["env"]["num_envs"]) * int(train_cfg["runner"]["num_steps_per_env"])
+    iterations, values, wall = read_tracking(run_dir)
+    fraction = values / scale
+    out = {"final_fraction": float(fraction[-1]), "iterations": int(iterations[-1]) + 1}
+    for threshold in thresholds:
+        hit = np.nonzero(fraction >= threshold)[0]
+        if len(hit):
+            i = hit[0]
+            out[f"{threshold:g}"] = {"iteration": int(iterations[i]), "wall_s": float(wall[i] - start),
+                                     "env_steps": (int(iterations[i]) + 1) * steps_per_iteration}
+        else:
+            out[f"{threshold:g}"] = None
+    return out
+
+
+def run_seed(task: str, seed: int, extra: list[str], log_root: Path, thresholds: list[float]) -> dict:
+    command = [sys.executable, str(TRAIN), f"--task={task}", "--headless", "--seed", str(seed),
+               "--run_name", f"time_to_walk_seed{seed}", "--log_root", str(log_root), *extra]
+    start = time.time()
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    run_dir, setup_s, tail = None, None, []
+    for line in process.stdout:
+        tail = (tail + [line])[-20:]
+        match = SETUP_LINE.search(line)
+        if match:
+            run_dir, setup_s = Path(match["dir"]), float(match["s"])
+            print(f"  seed {seed}: set-up {setup_s:.1f} s, {time.time() - start:.1f} s after the start; training",
+                  flush=True)
+    code = process.wait()
+    total = time.time() - start
+    if code != 0 or run_dir is None:
+        sys.stdout.write("".join(tail))
+        raise SystemExit(f"error: seed {seed}: train.py exited with {code}")
+    result = {"seed": seed, "command": " ".join(command), "setup_s": setup_s, "total_s": total, "run": str(run_dir)}
+    result.update(first_crossings(run_dir, start, thresholds))
+    return result
+
+
+def versions() -> dict:
+    out = {"python": platform.python_version()}
+    for package in ("torch", "warp-lang", "mujoco", "mujoco-warp", "rsl-rl-lib"):
+        try:
+            out[package] = metadata.version(package)
+        except metadata.PackageNotFoundError:
+            out[package] = None
+    return out
+
+
+def card(device: str | None) -> str:
+    import torch
+
+    if device == "cpu" or not torch.cuda.is_available():
+        return platform.processor() or platform.machine()
+    return torch.cuda.get_device_name()
+
+
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter,
+                                epilog=__doc__.split("\n\n", 2)[2])
+    p.add_argument("--task", default="anymal_flat")
+    p.add_argument("--seeds", nargs="+", type=int, default=[1, 2, 3, 4, 5])
+    p.add_argument("--thresholds", nargs="+", type=float, default=[0.7, 0.8],
+                   help="fractions of the tracking term's scale")
+    p.add_argument("--device", default=None, help="passed to train.py")
+    p.add_argument("--max_iterations", type=int, default=None, help="passed to train.py (default: the task's)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="passed to train.py")
+    p.add_argument("--log_root", type=Path, default=Path("logs"), help="where the runs go")
+    p.add_argument("--out", type=Path, default=None,
+                   help="JSON of the results (default: logs/benchmarks/time_to_walk_<task>.json)")
+    args = p.parse_args(argv)
+    if any(not 0 < t <= 1 for t in args.thresholds):
+        raise SystemExit("error: --thresholds are fractions of the term's scale, in (0, 1]")
+    extra = (["--device", args.device] if args.device else []) + (
+        ["--max_iterations", str(args.max_iterations)] if args.max_iterations is not None else [])
+    for item in args.set:
+        extra += ["--set", item]
+
+    results = []
+    for seed in args.seeds:
+        print(f"seed {seed}: python scripts/train.py --task={args.task} --headless --seed {seed}", flush=True)
+        results.append(run_seed(args.task, seed, extra, args.log_root, args.thresholds))
+
+    header = f"{'seed':>4} {'set-up s':>9} {'total s':>8} {'final':>6}" + "".join(
+        f" {'to ' + format(t, 'g') + ' s':>9} {'steps':>11}" for t in args.thresholds)
+    print(header)
+    for r in results:
+        row = f"{r['seed']:>4} {r['setup_s']:>9.1f} {r['total_s']:>8.1f} {r['final_fraction']:>6.3f}"
+        for t in args.thresholds:
+            hit = r[f"{t:g}"]
+            row += f" {hit['wall_s']:>9.1f} {hit['env_steps']:>11,}" if hit else f" {'never':>9} {'':>11}"
+        print(row)
+    out = args.out or args.log_root / "benchmarks" / f"time_to_walk_{args.task}.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"task": args.task, "card": card(args.device), "versions": versions(),
+                               "thresholds": args.thresholds, "seeds": results}, indent=2))
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
