@@ -33,7 +33,7 @@ def count(task: str, steps: int = 10) -> tuple[collections.Counter, collections.
     actions = torch.zeros(env.num_envs, env.num_actions)
     for _ in range(3):
         env.step(actions)
-    env.sim.step = lambda: None  # leave the physics out: only the torch work between graph launches
+    env.sim.step = lambda contact_forces=True: None  # leave the physics out: only the torch work around it
     for phase in PHASES:
         method = getattr(env, phase, None)
         if method is None:  # a phase of another env class

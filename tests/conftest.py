@@ -90,7 +90,7 @@ def clean(env: LeggedRobot) -> LeggedRobot:
     torch.manual_seed(0)
     env.reset()
     env.sim.cfrc_ext.zero_()
-    env.sim.torques.zero_()
+    env.torques.zero_()
     env.reset_buf.zero_()
     env.time_out_buf.zero_()
     env.rew_buf.zero_()

@@ -265,7 +265,6 @@ def _linear_policy(env: CubeBot):
 def _hand_run(env: CubeBot, policy, seed: int) -> dict[str, torch.Tensor]:
     """One episode per world, the way a user would log it; metrics of each step's own (pre-reset) state."""
     torch.manual_seed(seed)
-    env.collect_task_metrics = True
     obs, _ = env.reset()
     steps, n = env.max_episode_length, env.num_envs
     out = {k: torch.zeros(n, dtype=torch.float64) for k in
@@ -286,7 +285,6 @@ def _hand_run(env: CubeBot, policy, seed: int) -> dict[str, torch.Tensor]:
             out["ch_half"] += metrics["corner_height"].double()
             half += 1
     out["ch_half"] /= half
-    env.collect_task_metrics = False
     return out
 
 

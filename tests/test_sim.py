@@ -2,32 +2,43 @@
 
 from __future__ import annotations
 
-import numpy as np
+import dataclasses
+
 import pytest
 import torch
 from conftest import DEFAULT_POSE, T, anymal_cfg, load_benchmark
 
+from legged_lab.actuators import PDActuator
 from legged_lab.sim.simulator import Simulator, contact_capacity
 
 TOTAL_MASS = 52.13485  # URDF: base 26.37317 + 4 x (2.781 + 3.071 + 0.33842 + 0.25)
 
 
-def _direct_sim(env, control_type, kp=None, kd=None, num_worlds=2):
-    """A Simulator of the ANYmal model with decimation 1, so env.torques is the only substep's torque."""
-    kp = env.p_gains.numpy() if kp is None else np.asarray(kp, dtype=np.float32)
-    kd = env.d_gains.numpy() if kd is None else np.asarray(kd, dtype=np.float32)
-    sim = Simulator(env.mj_model, num_worlds, "cpu", 1, control_type, kp, kd, env.torque_limits.numpy())
-    sim.qpos[:, 0:3] = T([0.0, 0.0, 0.6])
-    sim.qpos[:, 3:7] = T([1.0, 0.0, 0.0, 0.0])
-    sim.qpos[:, 7:] = T(DEFAULT_POSE)
-    sim.qvel[:] = 0.0
-    return sim
+class _DrivenSim:
+    """A Simulator of the ANYmal model standing at the default pose, and a PD actuator on it; ``step()`` is one
+    actuator call and one physics step (decimation 1), so ``torques`` is the torque of the state before it."""
+
+    def __init__(self, env, control_type, kp=None, kd=None, num_worlds=2):
+        drive = dataclasses.replace(env.drive, control_type=control_type,
+                                    kp=env.p_gains if kp is None else T(kp), kd=env.d_gains if kd is None else T(kd))
+        self.sim = Simulator(env.mj_model, num_worlds, env.cfg.sim, "cpu")
+        self.actuator = PDActuator(drive, num_worlds, torch.device("cpu"), env.cfg.control)
+        self.joint_target, self.torques = self.actuator.target, self.actuator.torques
+        self.qvel, self.ctrl = self.sim.qvel, self.sim.ctrl
+        self.sim.qpos[:, 0:3] = T([0.0, 0.0, 0.6])
+        self.sim.qpos[:, 3:7] = T([1.0, 0.0, 0.0, 0.0])
+        self.sim.qpos[:, 7:] = T(DEFAULT_POSE)
+        self.sim.qvel[:] = 0.0
+
+    def step(self):
+        self.actuator.apply(self.sim)
+        self.sim.step()
 
 
 # ------------------------------------------------------------------------------------------------
 # (a) control law
 def test_pd_torque_first_substep(anymal_env):
-    sim = _direct_sim(anymal_env, "P")
+    sim = _DrivenSim(anymal_env, "P")
     # kp 80, kd 2 on every joint, torque limit 80.
     delta = T([0.1, -0.2, 0.3, 0.0, 0.05, -0.5, 1.0, 0.25, -0.25, 0.0, 0.0, 0.0])
     qd = T([0.0] * 9 + [5.0, -5.0, 2.0])
@@ -45,25 +56,52 @@ def test_pd_torque_first_substep(anymal_env):
 
 
 def test_pd_torque_clip_both_signs(anymal_env):
-    sim = _direct_sim(anymal_env, "P", num_worlds=1)
+    sim = _DrivenSim(anymal_env, "P", num_worlds=1)
     sim.joint_target[0] = T(DEFAULT_POSE) + T([3.0, -3.0] * 6)  # 240 N m requested
     sim.step()
     torch.testing.assert_close(sim.torques[0], T([80.0, -80.0] * 6))
 
 
 def test_torque_and_velocity_control(anymal_env):
-    sim = _direct_sim(anymal_env, "T", num_worlds=1)
+    sim = _DrivenSim(anymal_env, "T", num_worlds=1)
     sim.joint_target[0] = T([100.0, -100.0, 5.0, -7.5] + [0.0] * 8)
     sim.step()
     torch.testing.assert_close(sim.torques[0], T([80.0, -80.0, 5.0, -7.5] + [0.0] * 8))
 
     # V: tau = kp (target - qd) - kd (qd - last_qd) / dt, with last_qd = 0 at the start.
-    sim = _direct_sim(anymal_env, "V", kp=[10.0] * 12, kd=[0.01] * 12, num_worlds=1)
+    sim = _DrivenSim(anymal_env, "V", kp=[10.0] * 12, kd=[0.01] * 12, num_worlds=1)
     sim.qvel[0, 6:] = 1.0
     sim.joint_target[0] = T([2.0] * 6 + [0.0] * 6)
     sim.step()
     # 10 (2 - 1) - 0.01 x 1 / 0.005 = 8; 10 (0 - 1) - 2 = -12.
     torch.testing.assert_close(sim.torques[0], T([8.0] * 6 + [-12.0] * 6), atol=1e-4, rtol=1e-5)
+
+
+def test_velocity_control_remembers_each_worlds_last_speed_until_its_reset(anymal_env):
+    """V control's damping acts on the speed change since the previous substep: that speed is the PD actuator's
+    per-world state, and a masked reset forgets it (and the target) for the reset worlds only."""
+    sim = _DrivenSim(anymal_env, "V", kp=[0.0] * 12, kd=[0.01] * 12, num_worlds=3)
+    speeds = T([[1.0] * 12, [2.0] * 12, [-1.0] * 12])
+    sim.qvel[:, 6:] = speeds
+    sim.joint_target[:] = 1.0
+    sim.step()  # remembers each world's speed before the step
+    torch.testing.assert_close(sim.actuator.last_qvel, speeds)
+    sim.qvel[:, 6:] = speeds + 0.5  # a known change since the last substep
+    sim.actuator.reset(torch.tensor([False, True, False]))
+    torch.testing.assert_close(sim.joint_target, T([[1.0] * 12, [0.0] * 12, [1.0] * 12]))
+    sim.step()
+    # -kd (qd - qd_last) / dt = -0.01 x 0.5 / 0.005 = -1 where the speed is remembered; world 1 starts afresh
+    # from 0: -0.01 x 2.5 / 0.005 = -5.
+    expected = T([[-1.0] * 12, [-5.0] * 12, [-1.0] * 12])
+    torch.testing.assert_close(sim.torques, expected, atol=1e-4, rtol=1e-5)
+
+
+def test_unknown_actuator_is_one_clear_error():
+    from legged_lab.envs.base.legged_robot import LeggedRobot
+    from legged_lab.utils.config import ConfigError
+
+    with pytest.raises(ConfigError, match=r"control.actuator='pid' is not an actuator; known: .*\bpd\b"):
+        LeggedRobot(anymal_cfg(1, control__actuator="pid"), device="cpu")
 
 
 def test_env_torques_with_decimation_one(make_anymal):
@@ -94,15 +132,15 @@ def test_step_sets_targets_and_advances_decimation(clean_anymal):
     actions[0, 0] = 1.0
     actions[1, 4] = -0.4
     actions[2, :] = 200.0  # clipped to clip_actions = 100
-    time0 = torch.clone(torch.as_tensor(env.sim.d.time.numpy()))
+    time0 = env.sim.time.clone()
     env.step(actions)
     expected = T([DEFAULT_POSE] * 4)
     expected[0, 0] += 0.5  # action_scale 0.5
     expected[1, 4] -= 0.2
     expected[2] += 50.0
-    torch.testing.assert_close(env.sim.joint_target, expected)
+    torch.testing.assert_close(env.actuator.target, expected)
     assert float(env.actions[2, 0]) == 100.0
-    elapsed = torch.as_tensor(env.sim.d.time.numpy()) - time0
+    elapsed = env.sim.time - time0
     torch.testing.assert_close(elapsed.float(), T([0.02] * 4), atol=1e-6, rtol=0)  # 4 substeps of 5 ms
 
 
@@ -118,7 +156,7 @@ def test_reset_touches_only_masked_worlds(clean_anymal):
     snap = {n: getattr(env.sim, n).clone() for n in names}
     buffers = ["episode_length_buf", "commands", "actions", "last_actions", "last_dof_vel", "feet_air_time"]
     snap.update({n: getattr(env, n).clone() for n in buffers})
-    snap["joint_target"] = env.sim.joint_target.clone()
+    snap["joint_target"] = env.actuator.target.clone()
     assert not torch.equal(env.dof_pos[0], T(DEFAULT_POSE))  # the state did move
 
     mask = torch.tensor([True, False, False, True])
@@ -129,7 +167,7 @@ def test_reset_touches_only_masked_worlds(clean_anymal):
         assert torch.equal(getattr(env.sim, n)[keep], snap[n][keep]), n
     for n in buffers:
         assert torch.equal(getattr(env, n)[keep], snap[n][keep]), n
-    assert torch.equal(env.sim.joint_target[keep], snap["joint_target"][keep])
+    assert torch.equal(env.actuator.target[keep], snap["joint_target"][keep])
 
     # Masked worlds are at the initial state.
     torch.testing.assert_close(env.root_pos[mask], T([[0.0, 0.0, 0.6]] * 2))
@@ -139,7 +177,7 @@ def test_reset_touches_only_masked_worlds(clean_anymal):
     assert env.episode_length_buf.tolist() == [0, 3, 3, 0]
     assert torch.equal(env.actions[mask], torch.zeros(2, 12))
     assert torch.equal(env.last_actions[mask], torch.zeros(2, 12))
-    assert torch.equal(env.sim.joint_target[mask], torch.zeros(2, 12))
+    assert torch.equal(env.actuator.target[mask], torch.zeros(2, 12))
     # New commands inside the ranges (x, y in [-1, 1], yaw in [-1.5, 1.5]).
     cmd = env.commands[mask]
     assert bool((cmd[:, :2].abs() <= 1.0).all()) and bool((cmd[:, 2].abs() <= 1.5).all())
@@ -193,14 +231,17 @@ def test_step_reports_time_outs(clean_anymal):
 # ------------------------------------------------------------------------------------------------
 # (d) + (e) standing
 def test_contact_capacity_sizing(anymal_env):
+    from legged_lab.robots.description import build_robot
+
     # Colliding robot geoms: 1 base cylinder + 4 legs x (thigh cylinder + shank cylinder + foot sphere):
     # 4 + 4 x (4 + 4 + 1) = 40 contacts; rows: 2 (condim 3 - 1) = 4 per contact + 12 limited joints + nv 18.
-    assert contact_capacity(anymal_env.mj_model, False) == (40, 4 * 40 + 12 + 18)
-    # Self-collisions add 4 per robot geom.
-    ncon, njmax = contact_capacity(anymal_env.mj_model, True)
+    assert contact_capacity(anymal_env.mj_model) == (40, 4 * 40 + 12 + 18)
+    assert (anymal_env.sim.nconmax, anymal_env.sim.njmax) == (40, 190)
+    # Self-collisions (robot geoms that collide with each other) add 4 per robot geom.
+    cfg = anymal_cfg(1, asset__self_collisions=True)
+    ncon, njmax = contact_capacity(build_robot(cfg.asset, cfg.sim, cfg.terrain).model)
     assert ncon == 40 + 4 * 13
     assert njmax == 4 * ncon + 30
-    assert (anymal_env.sim.nconmax, anymal_env.sim.njmax) == (40, 190)
 
 
 def test_standing_anymal_carries_its_weight(clean_anymal):
@@ -227,7 +268,7 @@ def test_standing_anymal_carries_its_weight(clean_anymal):
     assert env.sim.nconmax > 0
     assert int(env.sim.overflowed_worlds()) == 0
     # One sphere-plane contact per foot and world, nothing else.
-    assert int(np.asarray(env.sim.d.nacon.numpy())[0]) == 4 * env.num_envs
+    assert int(env.sim.num_contacts[0]) == 4 * env.num_envs
 
 
 def test_standing_anymal_stays_put(clean_anymal):

@@ -18,13 +18,15 @@ import torch
 
 from legged_lab.utils.config import ConfigError
 
+CONTROL_TYPES = ("P", "V", "T")  # what actuator.target holds: joint positions, velocities or torques
+
 
 @dataclass
 class JointDrive:
     """What every actuator knows about the joints it drives, in action order (tensors on the env's device)."""
 
     names: list[str]
-    control_type: str  # "P", "V" or "T"
+    control_type: str  # one of CONTROL_TYPES
     kp: torch.Tensor  # (num_joints,)
     kd: torch.Tensor  # (num_joints,)
     torque_limit: torch.Tensor  # (num_joints,), finite (unlimited joints carry a large value)

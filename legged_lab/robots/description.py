@@ -1,9 +1,9 @@
 """Robot descriptions: xacro -> URDF -> mujoco.MjSpec, plus what URDF cannot say.
 
 URDF holds the links, joints, inertias, limits and primitive collision shapes. In code we add the
-floating base, the floor, one torque motor per actuated joint (the PD law runs in our own kernel),
-lights, a tracking camera and the solver options. ``export_mjcf`` writes the result as MJCF so it
-opens in MuJoCo's own viewer (``python -m mujoco.viewer --mjcf=<file>``).
+floating base, the floor, one torque motor per actuated joint (the env's actuator computes the
+torques), lights and a tracking camera; ``legged_lab.sim.options`` sets the solver options. ``export_mjcf``
+writes the result as MJCF so it opens in MuJoCo's own viewer (``python -m mujoco.viewer --mjcf=<file>``).
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from legged_lab.sim.options import apply_options
 from legged_lab.utils.config import choice
 from legged_lab.utils.errors import UserError
 
@@ -197,8 +198,6 @@ def _urdf_to_spec(urdf: str, source: str) -> mujoco.MjSpec:
         raise RobotDescriptionError(f"MuJoCo cannot import the URDF from {source}: {exc}") from exc
 
 
-CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
-INTEGRATORS = {"implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST, "euler": mujoco.mjtIntegrator.mjINT_EULER}
 MESH_TYPES = ("plane", "heightfield")
 
 
@@ -224,8 +223,8 @@ def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -
     terrain = _add_scene(spec, terrain_cfg)
     _add_camera(spec, root, camera_distance)
 
-    # Actuated joints in model (tree) order, each driven by one torque motor; the PD law lives in
-    # the simulator's kernel, so the motor is an unclipped force source and we clip ourselves.
+    # Actuated joints in model (tree) order, each driven by one torque motor; the env's actuator
+    # (legged_lab.actuators) computes and clips the torque, so the motor is an unclipped force source.
     # Compile once to learn the model's joint order (spec.joints need not follow it).
     try:
         order = spec.compile()
@@ -249,16 +248,7 @@ def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -
         velocity.append(limit.velocity)
         effort.append(limit.effort)
 
-    opt = spec.option
-    opt.timestep = sim_cfg.dt
-    opt.gravity = list(sim_cfg.gravity)
-    opt.iterations = sim_cfg.iterations
-    opt.ls_iterations = sim_cfg.ls_iterations
-    opt.tolerance = sim_cfg.tolerance
-    opt.ls_tolerance = sim_cfg.ls_tolerance
-    opt.cone = choice("sim.cone", sim_cfg.cone, CONES)
-    opt.impratio = sim_cfg.impratio
-    opt.integrator = choice("sim.integrator", sim_cfg.integrator, INTEGRATORS)
+    apply_options(spec.option, sim_cfg)
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 720
 
@@ -266,10 +256,6 @@ def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -
         model = spec.compile()
     except Exception as exc:
         raise RobotDescriptionError(f"MuJoCo cannot compile the model of {source}: {exc}") from exc
-    if model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER and not (model.dof_damping > 0).any():
-        # MuJoCo's Euler skips its implicit damping when no dof is damped; MuJoCo Warp does not check and
-        # would factor the mass matrix a second time every step for nothing.
-        model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_EULERDAMP)
     joints = JointInfo(
         names=joint_names,
         lower=np.array(lower, dtype=np.float64),

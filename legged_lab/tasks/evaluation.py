@@ -26,7 +26,6 @@ def evaluate_policy(env, policy, episodes: int, progress: Callable[[str], None] 
     rounds = math.ceil(episodes / env.num_envs)
     per_episode: dict[str, list[torch.Tensor]] = {}
     steps = env.max_episode_length
-    env.collect_task_metrics = True
     shown = Progress(rounds * steps, f"evaluating ({rounds} x {env.num_envs} episodes)", emit=progress) \
         if progress is not None else None
     with torch.inference_mode():
@@ -54,7 +53,6 @@ def evaluate_policy(env, policy, episodes: int, progress: Callable[[str], None] 
                 if key.endswith("/second_half_mean"):
                     value = value / half_counts.clamp(min=1.0)
                 per_episode.setdefault(key, []).append(value)
-    env.collect_task_metrics = False
     out = {k: torch.cat(v)[:episodes] for k, v in per_episode.items()}
     out.update({k: v[:episodes] for k, v in env.episode_summary(out).items()})
     return out

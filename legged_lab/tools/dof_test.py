@@ -4,8 +4,9 @@ The CubeBot write-up's first test of a new robot: before training anything, driv
 joint on its own through its range and look at what it does. The robot hangs in the air on a fixed
 base (``asset.fix_base_link``), lifted ``lift`` metres above the world origin and with floor contact
 switched off, so nothing but gravity, its joint limits and the controller act on it. The control is
-the task's own: control type, per-joint gains matched by name (``_match_by_name``, as LeggedRobot
-does), torque limits from the URDF efforts and the task's decimation, run by the task's Simulator.
+the task's own: its actuator (``control.actuator``), built from the same joint drive as LeggedRobot's
+(control type, per-joint gains matched by name, torque limits from the URDF efforts, ``joint_drive``),
+and its decimation, on the task's Simulator.
 
 Worlds run in parallel, one per actuated joint: in world ``j`` joint ``j`` follows the test signal
 and every other joint is held at its default angle (P) or at zero speed / torque (V, T). So each
@@ -38,7 +39,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from legged_lab.envs.base.legged_robot import _match_by_name
+from legged_lab.actuators import make_actuator
+from legged_lab.envs.base.legged_robot import _match_by_name, joint_drive
 from legged_lab.robots.description import build_robot
 from legged_lab.sim.simulator import Simulator
 from legged_lab.utils.plots import pyplot, save_figure
@@ -106,9 +108,9 @@ def _jsonable(obj):
 
 
 def build_test_sim(env_cfg, device: str, num_worlds: int | None = None, lift: float = DEFAULT_LIFT):
-    """The task's robot on a fixed base, lifted and without floor contact, with the task's controller.
+    """The task's robot on a fixed base, lifted and without floor contact, with the task's actuator.
 
-    Returns (sim, robot, default_dof_pos, kp, kd). ``num_worlds`` defaults to one per actuated joint
+    Returns (sim, actuator, robot, default_dof_pos). ``num_worlds`` defaults to one per actuated joint
     plus one.
     """
     cfg = copy.deepcopy(env_cfg)
@@ -123,18 +125,19 @@ def build_test_sim(env_cfg, device: str, num_worlds: int | None = None, lift: fl
     model.geom_contype[floor] = 0
     model.geom_conaffinity[floor] = 0
 
-    names = robot.joints.names
-    control_type = cfg.control.control_type
-    gains_required = control_type in ("P", "V")
-    default = _match_by_name(names, cfg.init_state.default_joint_angles, "angle", False)
-    kp = _match_by_name(names, cfg.control.stiffness, "stiffness", gains_required)
-    kd = _match_by_name(names, cfg.control.damping, "damping", gains_required)
-    sim = Simulator(
-        model, num_worlds or len(names) + 1, device, cfg.control.decimation, control_type,
-        kp, kd, robot.joints.effort, nconmax=cfg.sim.nconmax or None, njmax=cfg.sim.njmax or None,
-        self_collisions=cfg.asset.self_collisions, use_cuda_graph=cfg.sim.use_cuda_graph,
-    )
-    return sim, robot, default, kp, kd
+    num_worlds = num_worlds or len(robot.joints.names) + 1
+    sim = Simulator(model, num_worlds, cfg.sim, device)
+    actuator = make_actuator(cfg.control.actuator, joint_drive(cfg, robot, sim.device), num_worlds, sim.device,
+                             cfg.control)
+    default = _match_by_name(robot.joints.names, cfg.init_state.default_joint_angles, "angle", False)
+    return sim, actuator, robot, default
+
+
+def _control_step(sim, actuator, decimation: int) -> None:
+    """One control step of the hanging robot (nothing reads its contact forces: it touches nothing)."""
+    for _ in range(decimation):
+        actuator.apply(sim)
+        sim.step(contact_forces=False)
 
 
 def _commands(control_type: str, env_cfg, robot, default: np.ndarray, shape: np.ndarray) -> np.ndarray:
@@ -227,17 +230,15 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
     """
     name = name or env_cfg.asset.name or "robot"
     control_type = env_cfg.control.control_type
-    sim, robot, default, kp, kd = build_test_sim(env_cfg, device, lift=lift)
+    sim, actuator, robot, default = build_test_sim(env_cfg, device, lift=lift)
     names, nu = robot.joints.names, sim.nu
-    dt = env_cfg.control.decimation * env_cfg.sim.dt
+    decimation = env_cfg.control.decimation
+    dt = decimation * env_cfg.sim.dt
     steps = max(2, int(round(seconds_per_joint / dt)))
     settle = max(0, int(round(settle_s / dt)))
 
-    model = sim.mj_model
-    jnt = model.actuator_trnid[:, 0]
     dev = sim.device
-    qadr = torch.as_tensor(model.jnt_qposadr[jnt], dtype=torch.long, device=dev)
-    dadr = torch.as_tensor(model.jnt_dofadr[jnt], dtype=torch.long, device=dev)
+    qadr, dadr = actuator.drive.qpos_adr, actuator.drive.dof_adr
     f32 = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32, device=dev)  # noqa: E731
 
     commands = _commands(control_type, env_cfg, robot, default, profile(steps))  # (steps, nu)
@@ -246,12 +247,14 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
     eye = torch.eye(nw, nu, dtype=torch.bool, device=dev)
     hold_t = f32(hold).expand(nw, nu)
 
-    sim.reset(torch.ones(sim.num_worlds, dtype=torch.bool, device=dev))
+    everything = torch.ones(sim.num_worlds, dtype=torch.bool, device=dev)
+    sim.reset(everything)
+    actuator.reset(everything)
     sim.qpos[:, qadr] = f32(default).expand(nw, nu)
     sim.qvel[:, dadr] = 0.0
-    sim.joint_target.copy_(hold_t)
+    actuator.target.copy_(hold_t)
     for _ in range(settle):
-        sim.step()
+        _control_step(sim, actuator, decimation)
 
     recorder = None
     notes = []
@@ -269,12 +272,12 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
     record = {k: torch.zeros(steps, nu, device=dev) for k in keys}
     for k in range(steps):
         # World j drives joint j; the others hold.
-        sim.joint_target.copy_(torch.where(eye, f32(commands[k]).expand(nw, nu), hold_t))
-        sim.step()
-        record["target"][k] = torch.diagonal(sim.joint_target)
+        actuator.target.copy_(torch.where(eye, f32(commands[k]).expand(nw, nu), hold_t))
+        _control_step(sim, actuator, decimation)
+        record["target"][k] = torch.diagonal(actuator.target)
         record["position"][k] = torch.diagonal(sim.qpos[:, qadr])
         record["velocity"][k] = torch.diagonal(sim.qvel[:, dadr])
-        record["torque"][k] = torch.diagonal(sim.torques)
+        record["torque"][k] = torch.diagonal(actuator.torques)
         record["held_position"][k] = sim.qpos[nu, qadr]
         record["held_velocity"][k] = sim.qvel[nu, dadr]
         if recorder is not None and k % stride == 0:
@@ -287,7 +290,7 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
     joints = {}
     for j, joint in enumerate(names):
         joints[joint] = {
-            "kp": float(kp[j]), "kd": float(kd[j]), "default": float(default[j]),
+            "kp": float(actuator.drive.kp[j]), "kd": float(actuator.drive.kd[j]), "default": float(default[j]),
             **_analyze(control_type, traces["target"][:, j], traces["position"][:, j], traces["velocity"][:, j],
                        traces["torque"][:, j], traces["held_position"][:, j], traces["held_velocity"][:, j],
                        robot.joints.lower[j], robot.joints.upper[j], robot.joints.effort[j], dt),

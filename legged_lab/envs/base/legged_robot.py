@@ -2,7 +2,14 @@
 
 Everything per world is a torch tensor on the simulation device; most of the state tensors are
 zero-copy views of the simulator's warp arrays. ``step()`` never synchronizes with the host: resets,
-command resampling and logging are masked tensor operations, not index lists.
+command resampling and logging are masked tensor operations, not index lists. Its device work is one
+linear sequence of stages, the same on every device (on CUDA recorded once as a CUDA graph and replayed,
+legged_lab.utils.cuda_graph):
+
+    actions -> actuator targets -> decimation x (actuator torques -> physics step) -> base state
+    -> commands -> terminations -> rewards -> resets -> observations
+
+then the host's part: step counter, pushes, the periodic overflow and finiteness checks.
 
 Reward terms are ``_reward_<name>`` methods and observation terms ``_obs_<name>`` methods; the
 config lists which are used (non-zero reward scales; observation name lists).
@@ -16,13 +23,14 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
+from legged_lab.actuators import CONTROL_TYPES, JointDrive, make_actuator
 from legged_lab.algorithms.rsl_rl_compat import VecEnv
 from legged_lab.envs.base.legged_robot_config import ENV_RULES, LeggedRobotCfg
 from legged_lab.robots.description import build_robot
 from legged_lab.sim.simulator import Simulator
 from legged_lab.terrains import HeightLookup
-from legged_lab.utils.config import ConfigError, class_to_dict
-from legged_lab.utils.errors import GraphCaptureError
+from legged_lab.utils.config import ConfigError, choice, class_to_dict
+from legged_lab.utils.cuda_graph import CapturedStage
 from legged_lab.utils.math import quat_rotate, quat_rotate_inverse, random_quat, wrap_to_pi, yaw_from_quat
 from legged_lab.utils.validation import check_device, check_values
 
@@ -52,6 +60,25 @@ def _match_by_name(names: list[str], table: dict, what: str, required: bool) -> 
     return values
 
 
+def joint_drive(cfg: LeggedRobotCfg, robot, device: torch.device) -> JointDrive:
+    """The actuated joints of ``robot`` with ``cfg.control``'s control type and gains (matched by name), the
+    URDF's torque limits and the physics step: what the env's actuator (and the DOF test's) is built from."""
+    names, model = robot.joints.names, robot.model
+    control_type = choice("control.control_type", cfg.control.control_type, CONTROL_TYPES)
+    gains_required = control_type in ("P", "V")
+    f = lambda a: torch.tensor(np.asarray(a), dtype=torch.float32, device=device)  # noqa: E731
+    index = lambda a: torch.tensor(np.asarray(a), dtype=torch.long, device=device)  # noqa: E731
+    effort = robot.joints.effort
+    jnt = model.actuator_trnid[:, 0]  # the joint of each motor, in action order
+    return JointDrive(
+        names=list(names), control_type=control_type,
+        kp=f(_match_by_name(names, cfg.control.stiffness, "stiffness", gains_required)),
+        kd=f(_match_by_name(names, cfg.control.damping, "damping", gains_required)),
+        torque_limit=f(np.where(np.isfinite(effort), effort, 1e9)), physics_dt=float(cfg.sim.dt),
+        qpos_adr=index(model.jnt_qposadr[jnt]), dof_adr=index(model.jnt_dofadr[jnt]),
+    )
+
+
 def _bodies_matching(body_names: list[str], patterns: list[str], field: str) -> list[int]:
     """Indices of the bodies whose name contains one of ``patterns``; a pattern that matches no body is a
     ConfigError naming ``field`` (an empty list selects no body)."""
@@ -63,7 +90,8 @@ def _bodies_matching(body_names: list[str], patterns: list[str], field: str) -> 
 
 
 class LeggedRobot(VecEnv):
-    """Batched legged robot with PD control, velocity commands and legged_gym's reward terms."""
+    """Batched legged robot with an actuator per joint (PD by default), velocity commands and legged_gym's
+    reward terms."""
 
     # (field, allowed values) of the config, checked before anything is built; a subclass adds its fields' rules
     config_rules = ENV_RULES
@@ -96,16 +124,14 @@ class LeggedRobot(VecEnv):
             randomized.append("geom_friction")
         if cfg.domain_rand.randomize_base_mass:
             randomized.append("body_mass")
-        self.sim = Simulator(
-            self.mj_model, self.num_envs, str(self.device), cfg.control.decimation, cfg.control.control_type,
-            self.p_gains.cpu().numpy(), self.d_gains.cpu().numpy(), self.torque_limits.cpu().numpy(),
-            randomized_fields=tuple(randomized), nconmax=cfg.sim.nconmax or None, njmax=cfg.sim.njmax or None,
-            self_collisions=cfg.asset.self_collisions, use_cuda_graph=cfg.sim.use_cuda_graph,
-        )
+        self.sim = Simulator(self.mj_model, self.num_envs, cfg.sim, str(self.device),
+                             per_world_fields=tuple(randomized))
+        self.actuator = make_actuator(cfg.control.actuator, self.drive, self.num_envs, self.device, cfg.control)
         self._init_buffers()
         self._prepare_reward_function()
         self._prepare_observations()
         self._randomize_model()
+        self._init_stages()
         self.reset()
         self._curriculum_ready = True  # the first reset places robots; later ones update the curriculum
 
@@ -118,10 +144,9 @@ class LeggedRobot(VecEnv):
         dev = self.device
         f = lambda a: torch.tensor(np.asarray(a), dtype=torch.float32, device=dev)  # noqa: E731
         self.default_dof_pos = f(_match_by_name(joints.names, cfg.init_state.default_joint_angles, "angle", False))
-        gains_required = cfg.control.control_type in ("P", "V")
-        self.p_gains = f(_match_by_name(joints.names, cfg.control.stiffness, "stiffness", gains_required))
-        self.d_gains = f(_match_by_name(joints.names, cfg.control.damping, "damping", gains_required))
-        self.torque_limits = f(joints.effort)
+        self.drive = joint_drive(cfg, self.robot, dev)
+        self.p_gains, self.d_gains = self.drive.kp, self.drive.kd
+        self.torque_limits = f(joints.effort)  # the URDF's (inf where it gives none), for the torque_limits term
         self.dof_vel_limits = f(joints.velocity)
         # Soft position limits: a fraction of the range around its middle (legged_gym's soft_dof_pos_limit).
         lower, upper = f(joints.lower), f(joints.upper)
@@ -155,7 +180,7 @@ class LeggedRobot(VecEnv):
         # Views into the simulator's state.
         self.dof_pos = sim.qpos[:, nq0:nq0 + self.num_dof]
         self.dof_vel = sim.qvel[:, nv0:nv0 + self.num_dof]
-        self.torques = sim.torques
+        self.torques = self.actuator.torques  # (n, num_dof) applied in the last physics substep
         self.contact_forces = sim.contact_forces  # (n, nbody, 3)
         self.body_pos = sim.xpos
         if self.floating_base:
@@ -206,10 +231,7 @@ class LeggedRobot(VecEnv):
         self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
         self.common_step_counter = 0
         self._nonfinite_seen = torch.zeros((), dtype=torch.bool, device=dev)
-        self._step_graph = None  # set when sim.capture_env_step captures the step (CUDA)
-        self._step_warmed_up = False  # the step ran eagerly once, so every kernel is compiled
-        self._step_actions = torch.zeros(n, self.num_actions, device=dev)
-        self.collect_task_metrics = False
+        # task_metrics() of the last step, taken before its resets (evaluation reads them); overwritten by the next step
         self.step_metrics: dict[str, torch.Tensor] = {}
 
         self.feet_air_time = torch.zeros(n, len(self.feet_indices), device=dev)
@@ -324,87 +346,44 @@ class LeggedRobot(VecEnv):
     def get_observations(self) -> TensorDict:
         return self.obs_dict
 
-    @property
-    def episode_length_buf(self) -> torch.Tensor:
-        return self._episode_length_buf
-
-    @episode_length_buf.setter
-    def episode_length_buf(self, value: torch.Tensor) -> None:
-        # rsl-rl assigns a new tensor (random initial lengths); a captured step graph keeps the old
-        # memory, so the values are copied into it.
-        if hasattr(self, "_episode_length_buf"):
-            self._episode_length_buf.copy_(value)
-        else:
-            self._episode_length_buf = value
-
     def reset(self) -> tuple[TensorDict, dict]:
         """Reset every world."""
-        self.reset_idx(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
-        self.compute_observations()
+        self.obs_dict, self.extras["log"] = self._reset_stage()
         return self.obs_dict, self.extras
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
-        replayed = self._replay_step(actions)
-        if not replayed:
-            self._device_step(actions)
-        self._host_step(replayed)
+        self.obs_dict, self.extras["log"], self.extras["time_outs"] = self._step_stage(actions)
+        self._host_step()
         return self.obs_dict, self.rew_buf, self.reset_buf, self.extras
 
-    def _replay_step(self, actions: torch.Tensor) -> bool:
-        """With sim.capture_env_step on CUDA, run the device part of the step (actions, physics, rewards,
-        resets, observations) as one torch CUDA graph, captured at the second step (the first runs
-        eagerly and compiles every kernel). False when the step is to run eagerly."""
-        if not (self.cfg.sim.capture_env_step and self.device.type == "cuda" and not self.collect_task_metrics):
-            return False
-        if self._step_graph is None:
-            if not self._step_warmed_up:
-                self._step_warmed_up = True
-                return False
-            self._capture_step()
-            if self._step_graph is None:
-                return False
-        self._step_actions.copy_(actions)
-        self._step_graph.replay()
-        return True
+    def _init_stages(self) -> None:
+        """The step's and the reset's device work, each one CUDA graph on CUDA with sim.capture_env_step."""
+        capture = bool(self.cfg.sim.capture_env_step)
+        # rsl-rl replaces episode_length_buf (random initial lengths) after the graphs may have been captured.
+        rebindable = ((self, "episode_length_buf"),)
+        self._step_stage = CapturedStage(
+            self._device_step, "the env step", "sim.capture_env_step", self.device, self.sim.wp_device, capture,
+            inputs=(self.actions,), rebindable=rebindable)
+        self._reset_stage = CapturedStage(
+            self._reset_all, "the env reset", "sim.capture_env_step", self.device, self.sim.wp_device, capture,
+            rebindable=rebindable)
 
-    def _capture_step(self) -> None:
-        try:
-            self._step_graph = self.sim.capture_with_torch(lambda: self._device_step(self._step_actions))
-        except RuntimeError as exc:
-            raise GraphCaptureError("the env step", "sim.capture_env_step", exc) from exc
-        self._graph_obs, self._graph_log = self.obs_dict, self.extras["log"]  # the graph's outputs
+    def _reset_all(self) -> tuple[TensorDict, dict]:
+        self.reset_idx(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
+        self.compute_observations()
+        return self.obs_dict, self.extras["log"]
 
-    def _device_step(self, actions: torch.Tensor) -> None:
-        clip = self.cfg.normalization.clip_actions
-        self.actions.copy_(torch.clamp(actions, -clip, clip))
-        self.sim.joint_target.copy_(self._joint_targets(self.actions))
-        self.sim.step()
-        self._post_physics_device_step()
-
-    def _joint_targets(self, actions: torch.Tensor) -> torch.Tensor:
-        scaled = actions * self.cfg.control.action_scale
-        if self.cfg.control.control_type == "P":
-            return scaled + self.default_dof_pos
-        return scaled
-
-    # ---------------------------------------------------------------------------------------------
-    # step internals
-    def _refresh_base_state(self) -> None:
-        self.base_quat[:] = self.root_quat
-        self._world_vectors[:, 0] = self.root_lin_vel_w
-        self._base_vectors[:] = quat_rotate_inverse(self.base_quat.unsqueeze(1), self._world_vectors)
-        self.base_ang_vel[:] = self.root_ang_vel_b
-
-    def _post_physics_device_step(self) -> None:
-        """Everything after the physics that is tensor work on the device (no host reads, no branches
-        on host counters), so that it can be captured in a CUDA graph."""
+    def _device_step(self, actions: torch.Tensor) -> tuple[TensorDict, dict, torch.Tensor]:
+        """The step's device work, in order (tensor work only: no host reads, no branches on tensor values).
+        Returns what the step hands out besides the persistent buffers: observations, logs, time-outs."""
+        self._apply_actions(actions)
+        self._simulate()
         self.episode_length_buf += 1
         self._refresh_base_state()
         self._post_physics_step_callback()
         self.check_termination()
         self.compute_reward()
-        if self.collect_task_metrics:  # evaluation reads them; taken before the resets change the state
-            self.step_metrics = self.task_metrics()
+        self.step_metrics = self.task_metrics()  # before the resets change the state
         self.reset_idx(self.reset_buf.bool())
         self._refresh_base_state()
         self.compute_observations()
@@ -417,9 +396,37 @@ class LeggedRobot(VecEnv):
         if critic is not policy:  # often one tensor (compute_observations)
             total = total + critic.sum()
         self._nonfinite_seen |= ~torch.isfinite(total)
+        return self.obs_dict, self.extras["log"], self.time_out_buf
 
-    def _host_step(self, replayed: bool) -> None:
-        """The host's part of a step: counters, pushes at their interval, periodic checks, outputs."""
+    def _apply_actions(self, actions: torch.Tensor) -> None:
+        clip = self.cfg.normalization.clip_actions
+        self.actions.copy_(torch.clamp(actions, -clip, clip))
+        self.actuator.target.copy_(self._joint_targets(self.actions))
+
+    def _joint_targets(self, actions: torch.Tensor) -> torch.Tensor:
+        scaled = actions * self.cfg.control.action_scale
+        if self.cfg.control.control_type == "P":
+            return scaled + self.default_dof_pos
+        return scaled
+
+    def _simulate(self) -> None:
+        """One control step: decimation physics steps, each with the actuator's torques for its own state.
+        Contact forces are read after the control step only: computed in its last substep alone."""
+        decimation = self.cfg.control.decimation
+        for substep in range(decimation):
+            self.actuator.apply(self.sim)
+            self.sim.step(contact_forces=substep == decimation - 1)
+
+    # ---------------------------------------------------------------------------------------------
+    # step internals
+    def _refresh_base_state(self) -> None:
+        self.base_quat[:] = self.root_quat
+        self._world_vectors[:, 0] = self.root_lin_vel_w
+        self._base_vectors[:] = quat_rotate_inverse(self.base_quat.unsqueeze(1), self._world_vectors)
+        self.base_ang_vel[:] = self.root_ang_vel_b
+
+    def _host_step(self) -> None:
+        """The host's part of a step: counters, pushes at their interval, periodic checks."""
         self.common_step_counter += 1
         # Pushes change the base velocity after the step: the next physics step carries them.
         push_due = self.common_step_counter % self.push_interval == 0
@@ -428,12 +435,6 @@ class LeggedRobot(VecEnv):
         if self.common_step_counter % self.cfg.sim.overflow_check_interval == 0:
             self.sim.check_overflow()
             self._check_finite()
-        if replayed:
-            # A replay rewrites the graph's buffers in place; rsl-rl keeps the returned tensors (the
-            # observation of a transition, every step's log) across steps, so hand out copies.
-            self.obs_dict = self._graph_obs.clone()
-            self.extras["log"] = {k: v.clone() for k, v in self._graph_log.items()}
-            self.extras["time_outs"] = self.time_out_buf.clone()
 
     def _check_finite(self) -> None:
         if bool(self._nonfinite_seen):
@@ -509,6 +510,7 @@ class LeggedRobot(VecEnv):
         if self.heightfield and self.cfg.terrain.curriculum and self._curriculum_ready:
             self._update_terrain_curriculum(mask)  # reads where the robots got to: before the reset
         self.sim.reset(mask)
+        self.actuator.reset(mask)
         self._reset_dofs(mask)
         self._reset_root_states(mask)
         self._resample_commands(mask)

@@ -96,6 +96,7 @@ class LeggedRobotCfg(BaseConfig):
         base_vel_range = [-0.5, 0.5]  # m/s and rad/s; U(range) added to each root velocity component at reset
 
     class control:
+        actuator = "pd"  # turns targets into torques; a name registered in legged_lab.actuators ("pd": legged_gym's PD)
         control_type = "P"  # "P": joint position targets, "V": joint velocity targets, "T": joint torques
         stiffness = {}  # joint-name substring -> Kp: N m/rad (P) or N m s/rad (V)
         damping = {}  # joint-name substring -> Kd: N m s/rad (P) or N m s^2/rad (V, on the velocity change)
@@ -202,8 +203,7 @@ class LeggedRobotCfg(BaseConfig):
         integrator = "implicitfast"
         nconmax = 0  # contacts per world; 0: sized from the model
         njmax = 0  # constraint rows per world; 0: sized from the model
-        use_cuda_graph = True  # CUDA: replay each control step (decimation physics steps) and reset as CUDA graphs
-        capture_env_step = True  # CUDA: capture the whole env step (physics and torch work) as one CUDA graph
+        capture_env_step = True  # CUDA: run the env step and the env reset each as one CUDA graph (False: eagerly)
         overflow_check_interval = 500  # env steps between host checks of contact overflow and non-finite values
         # A world beyond these bounds (or with a non-finite state) is unstable: reset in the same step, its
         # rewards zeroed, counted in Episode/unstable_resets. Real robots stay far below both.
