@@ -1,4 +1,4 @@
-"""Where a physics step's GPU time goes: every kernel of `mjw.step` on a task's compiled model (CUDA only).
+"""Where a physics step's GPU time goes: every kernel of one `sim.step()` on a task's simulator (CUDA only).
 
     python benchmarks/profile_physics.py --task anymal_flat --num_envs 4096 [--set sim.iterations=4 ...]
 
@@ -53,8 +53,6 @@ def kernel_name(cuda_name: str) -> str | None:
 
 
 def profile_physics(task: str, num_envs: int, steps: int, overrides: list[str], warmup_steps: int = 50) -> dict:
-    import mujoco_warp as mjw
-    import warp as wp
     from torch.profiler import ProfilerActivity, profile
 
     env, _ = registry.make_env(task, SimpleNamespace(device="cuda", seed=1, headless=True, num_envs=num_envs,
@@ -64,13 +62,12 @@ def profile_physics(task: str, num_envs: int, steps: int, overrides: list[str], 
     for _ in range(warmup_steps):  # a training-like mix of states: some robots standing, some fallen
         env.step(actions.uniform_(-1.0, 1.0))
     sim = env.sim
-    with wp.ScopedDevice(sim.wp_device):
-        mjw.step(sim.m, sim.d)  # compiled before profiling
+    sim.step()  # compiled before profiling
+    torch.cuda.synchronize()
+    with profile(activities=[ProfilerActivity.CUDA]) as prof:
+        for _ in range(steps):
+            sim.step()
         torch.cuda.synchronize()
-        with profile(activities=[ProfilerActivity.CUDA]) as prof:
-            for _ in range(steps):
-                mjw.step(sim.m, sim.d)
-            torch.cuda.synchronize()
     stage_of = kernel_stage_map()
     kernels = collections.defaultdict(lambda: [0, 0.0])  # name -> [launches, device µs]
     for event in prof.key_averages():
@@ -86,8 +83,8 @@ def profile_physics(task: str, num_envs: int, steps: int, overrides: list[str], 
     stages = collections.defaultdict(float)
     for row in rows:
         stages[row["stage"]] += row["us_per_step"]
-    niter = wp.to_torch(sim.d.solver_niter).float()
-    nefc = wp.to_torch(sim.d.nefc).float()
+    niter = sim.solver_iterations.float()
+    nefc = sim.constraint_rows.float()
     return {
         "task": task, "num_envs": num_envs, "overrides": list(overrides), "steps": steps,
         "kernel_us_per_step": sum(r["us_per_step"] for r in rows),

@@ -3,7 +3,7 @@
     python scripts/benchmark.py --task anymal_flat cubebot --num_envs 1024 4096 16384
 
 For each task and world count it measures
-  1. raw physics: graph-captured ``mjw.step`` on the task's compiled model (physics steps/s),
+  1. raw physics: graph-captured ``sim.step()`` (one MuJoCo Warp step) on the task's model (physics steps/s),
   2. env step with random actions (env steps/s) and its ratio to (1) / decimation,
   3. rollout with the policy in the loop (env steps/s),
   4. full PPO iterations, collection + learning (env steps/s),
@@ -38,6 +38,7 @@ import warp as wp
 
 from legged_lab.tasks import registry
 from legged_lab.utils.cli import run_or_exit
+from legged_lab.utils.cuda_graph import CapturedStage
 from legged_lab.utils.plots import pyplot
 
 DEFAULT_OUT = Path("logs") / "benchmarks"  # under the working directory, beside the training runs
@@ -59,21 +60,13 @@ def _timed(fn, steps: int, device) -> float:
 
 
 def raw_physics(env, steps: int) -> float:
-    """Physics steps/s of bare mjw.step on the env's model and data (graph-captured on CUDA)."""
+    """Physics steps/s of the bare physics step (with contact forces) on the env's simulator, as a CUDA graph
+    on CUDA."""
     sim = env.sim
-    device = env.device
-    with wp.ScopedDevice(sim.wp_device):
-        mjw.step(sim.m, sim.d)
-        if sim.wp_device.is_cuda:
-            with wp.ScopedCapture() as capture:
-                mjw.step(sim.m, sim.d)
-            graph = capture.graph
-            fn = lambda: wp.capture_launch(graph)  # noqa: E731
-        else:
-            fn = lambda: mjw.step(sim.m, sim.d)  # noqa: E731
-        fn()
-        elapsed = _timed(fn, steps, device)
-    return env.num_envs * steps / elapsed
+    step = CapturedStage(sim.step, "the bare physics step", None, env.device, sim.wp_device, enabled=True)
+    step()  # eager: compiles the kernels
+    step()  # captures, on CUDA
+    return env.num_envs * steps / _timed(step, steps, env.device)
 
 
 def kernel_time_split(fn, steps: int, prefix: str = "") -> dict:

@@ -1,52 +1,125 @@
-"""CUDA graphs (GPU only, skipped without one): the captured env step (sim.capture_env_step) and the
-captured PPO update (algorithm.capture_update) match their eager versions."""
+"""CUDA graphs (GPU only, skipped without one): every task's env step makes no host sync and its captured step
+and reset (sim.capture_env_step) match the eager ones; evaluation replays the captured step; the captured PPO
+update (algorithm.capture_update) matches the eager one."""
 
+import contextlib
 import copy
 
 import pytest
 import torch
-from conftest import anymal_cfg
+from conftest import anymal_cfg, make_deterministic
 
 from legged_lab.algorithms.rsl_rl_compat import losses_of
 from legged_lab.envs.base.legged_robot import LeggedRobot
+from legged_lab.tasks import registry
 
 pytestmark = pytest.mark.skipif(not torch.cuda.is_available(), reason="CUDA graphs need a GPU")
 
-
-def _run(capture: bool, steps: int = 60):
-    torch.manual_seed(0)
-    env = LeggedRobot(anymal_cfg(16, sim__capture_env_step=capture), device="cuda")
-    env.reset()
-    actions = 0.3 * torch.sin(torch.arange(16 * 12, device="cuda", dtype=torch.float32).reshape(16, 12))
-    observations = []
-    for _ in range(steps):
-        obs, rew, done, extras = env.step(actions)
-        observations.append(obs["policy"])
-    return env, observations
+STEPS = 12
 
 
-def test_captured_step_matches_eager_step():
-    eager, eager_obs = _run(False)
-    graph, graph_obs = _run(True)
-    assert graph._step_graph is not None
-    # Deterministic config: the same states, up to float reordering in the solver.
-    assert torch.allclose(graph.sim.qpos, eager.sim.qpos, atol=1e-3)
-    # Each step hands out its own observation tensor (rsl-rl stores them across steps).
-    assert graph_obs[-1].data_ptr() != graph_obs[-2].data_ptr()
-    assert not torch.equal(graph_obs[-1], graph_obs[-2])
-    assert torch.allclose(graph_obs[-1], eager_obs[-1], atol=1e-2)
+@contextlib.contextmanager
+def no_host_syncs():
+    """Inside, a torch op that makes the host wait for the GPU (.item(), bool(tensor), a copy to the host,
+    torch.tensor(list) on the GPU) raises."""
+    torch.cuda.set_sync_debug_mode("error")
+    try:
+        yield
+    finally:
+        torch.cuda.set_sync_debug_mode("default")
+
+
+def _task_env(task: str, capture: bool, num_envs: int = 8):
+    """The task on the GPU without randomization, pushes or noise, seeded alike for every call."""
+    env_cfg, _ = registry.get_cfgs(task)
+    env_cfg.env.num_envs = num_envs
+    make_deterministic(env_cfg)
+    env_cfg.sim.capture_env_step = capture
+    if env_cfg.terrain.mesh_type == "heightfield":  # a small terrain: quicker to build, the same code
+        env_cfg.terrain.num_rows, env_cfg.terrain.num_cols = 2, 2
+    return registry.make_env(task, None, env_cfg=env_cfg, seed=0)[0]
+
+
+def _actions(env) -> torch.Tensor:
+    n = env.num_envs * env.num_actions
+    return 0.3 * torch.sin(torch.arange(n, device=env.device, dtype=torch.float32)).reshape(env.num_envs, -1)
+
+
+def _rollout(env, steps: int = STEPS) -> list[dict]:
+    """env.reset(), then ``steps`` steps with fixed actions, all with host syncs forbidden; what each handed out."""
+    actions = _actions(env)
+    handed_out = []
+    with no_host_syncs():
+        obs, _ = env.reset()  # the env's second reset: captured (the first, in __init__, ran eagerly)
+        handed_out.append({"policy": obs["policy"]})
+        for _ in range(steps):
+            obs, rew, done, extras = env.step(actions)
+            handed_out.append({"policy": obs["policy"], "critic": obs["critic"], "rew": rew.clone(),
+                               "done": done.clone(), "time_outs": extras["time_outs"].clone(), "log": extras["log"]})
+    torch.cuda.synchronize()
+    return handed_out
+
+
+@pytest.mark.parametrize("task", registry.task_names())
+def test_every_task_steps_without_host_syncs_and_its_captured_step_matches_the_eager_one(task):
+    eager = _task_env(task, capture=False)
+    eager_out = _rollout(eager)
+    graph = _task_env(task, capture=True)
+    graph_out = _rollout(graph)
+    assert eager._step_stage.graph is None and eager._reset_stage.graph is None
+    assert graph._step_stage.graph is not None and graph._reset_stage.graph is not None  # replayed, not eager
+    # The same states, up to float reordering in the solver (its contact order is not fixed).
+    torch.testing.assert_close(graph.sim.qpos, eager.sim.qpos, atol=1e-3, rtol=1e-3)
+    torch.testing.assert_close(graph.episode_length_buf, eager.episode_length_buf, atol=0, rtol=0)
+    for k, (e, g) in enumerate(zip(eager_out, graph_out, strict=True)):
+        torch.testing.assert_close(g["policy"], e["policy"], atol=1e-2, rtol=1e-3, msg=f"step {k}")
+        if k:
+            torch.testing.assert_close(g["rew"], e["rew"], atol=1e-3, rtol=1e-2, msg=f"step {k}")
+            assert torch.equal(g["done"], e["done"]) and torch.equal(g["time_outs"], e["time_outs"]), k
+            assert g["log"].keys() == e["log"].keys()
+    # Each step hands out its own tensors (rsl-rl stores them across steps), and they differ step to step.
+    assert graph_out[-1]["policy"].data_ptr() != graph_out[-2]["policy"].data_ptr()
+    assert not torch.equal(graph_out[-1]["policy"], graph_out[-2]["policy"])
+    key = next(iter(graph_out[-1]["log"]))
+    assert graph_out[-1]["log"][key].data_ptr() != graph_out[-2]["log"][key].data_ptr()
+
+
+def test_the_sync_check_catches_a_host_read():
+    """The check the test above relies on: a term with a host read fails the eager step under no_host_syncs."""
+    env = _HostReadingRobot(anymal_cfg(8, sim__capture_env_step=False), device="cuda")
+    actions = torch.zeros(8, 12, device="cuda")
+    env.step(actions)
+    with pytest.raises(RuntimeError, match="synchroniz"), no_host_syncs():
+        env.step(actions)
 
 
 def test_rsl_rl_style_episode_length_assignment_reaches_the_graph():
-    env, _ = _run(True, steps=3)
-    env.episode_length_buf = torch.full_like(env.episode_length_buf, 7)
-    env.step(torch.zeros(16, 12, device="cuda"))
+    env = _task_env("anymal_flat", capture=True)
+    _rollout(env, steps=3)
+    captured = env.episode_length_buf
+    env.episode_length_buf = torch.full_like(env.episode_length_buf, 7)  # what rsl-rl's learn() does
+    env.step(_actions(env))
+    assert env.episode_length_buf is captured
     assert torch.all(env.episode_length_buf == 8)
 
 
-def test_training_with_the_captured_step(tmp_path):
-    from legged_lab.tasks import registry
+def test_evaluation_replays_the_captured_step_and_gets_the_eager_results():
+    from legged_lab.tasks.evaluation import evaluate_policy
 
+    results = []
+    for capture in (False, True):
+        env = _task_env("anymal_flat", capture=capture)
+        env.max_episode_length = 20  # short episodes: a time-out for every world inside the test
+        actions = _actions(env)
+        results.append(evaluate_policy(env, lambda obs, a=actions: a, episodes=2 * env.num_envs))
+        assert (env._step_stage.graph is not None) == capture
+    eager, graph = results
+    assert eager.keys() == graph.keys() and "lin_vel_error/sum" in graph
+    for key in eager:
+        torch.testing.assert_close(graph[key], eager[key], atol=1e-3, rtol=1e-2, msg=key)
+
+
+def test_training_with_the_captured_step(tmp_path):
     env_cfg, train_cfg = registry.get_cfgs("anymal_flat")
     env_cfg.env.num_envs = 256
     env_cfg.sim.capture_env_step = True
@@ -54,7 +127,7 @@ def test_training_with_the_captured_step(tmp_path):
     env = LeggedRobot(env_cfg, device="cuda")
     runner, _, log_dir = registry.make_alg_runner(env, "anymal_flat", None, train_cfg=train_cfg, log_root=tmp_path)
     runner.learn(3, init_at_random_ep_len=True)
-    assert env._step_graph is not None  # captured, not fallen back to the eager step
+    assert env._step_stage.graph is not None  # captured, not run eagerly
     assert (log_dir / "model_2.pt").exists() or any(log_dir.glob("model_*.pt"))
     assert torch.isfinite(env.rew_buf).all()
 
@@ -82,8 +155,6 @@ def test_captured_ppo_update_matches_the_eager_one(obs_normalization):
 
 
 def test_training_with_the_captured_update(tmp_path):
-    from legged_lab.tasks import registry
-
     env_cfg, train_cfg = registry.get_cfgs("cubebot")
     env_cfg.env.num_envs = 256
     train_cfg.algorithm.capture_update = True
@@ -104,16 +175,16 @@ class _HostReadingRobot(LeggedRobot):
         return super()._reward_tracking_lin_vel()
 
 
-def test_a_step_that_cannot_be_captured_is_an_error_naming_the_switch():
+def test_a_step_that_cannot_be_captured_is_an_error_naming_the_stage_and_the_switch():
     from legged_lab.utils.errors import GraphCaptureError
 
     env = _HostReadingRobot(anymal_cfg(16, sim__capture_env_step=True), device="cuda")
     actions = torch.zeros(16, 12, device="cuda")
     env.step(actions)  # the first step runs eagerly (it compiles every kernel), the second captures
-    with pytest.raises(GraphCaptureError, match="sim.capture_env_step=False"):
+    with pytest.raises(GraphCaptureError, match=r"capturing the env step .*--set sim.capture_env_step=False"):
         env.step(actions)
     assert env.cfg.sim.capture_env_step  # the config still says what was asked
     eager = _HostReadingRobot(anymal_cfg(16, sim__capture_env_step=False), device="cuda")
     for _ in range(3):
         eager.step(actions)  # asked for eagerly: it runs
-    assert eager._step_graph is None
+    assert eager._step_stage.graph is None

@@ -171,14 +171,14 @@ def test_optimizer_states_load_across_the_two_algorithms():
     assert ours.optimizer.state[next(iter(ours.actor.parameters()))]["step"].item() == 3 * 12
 
 
-def _fake_cuda_graph(step, reset, device, warmup_steps=3):
-    """A stand-in for capture_cuda_graph on the CPU: the same warm-up calls, and a replay that reruns the
-    recorded step on the same static buffers with fresh gradients, which is what a graph replay does."""
+def _fake_cuda_graph(step, before_each, stage, switch, device, warmup_steps=3):
+    """A stand-in for cuda_graph.capture_training_step on the CPU: the same warm-up calls, and a replay that
+    reruns the recorded step on the same static buffers with fresh gradients, which is what a graph replay does."""
     for _ in range(warmup_steps):
-        reset()
+        before_each()
         step()
-    reset()
-    return SimpleNamespace(replay=lambda: (reset(), step()))
+    before_each()
+    return SimpleNamespace(replay=lambda: (before_each(), step()))
 
 
 @pytest.mark.parametrize("normalize_per_mini_batch", [False, True])
@@ -187,9 +187,10 @@ def test_captured_update_matches_the_eager_one(monkeypatch, normalize_per_mini_b
     steps undone, recapture after an optimizer-state load) gives the eager update's result. The CUDA
     graph itself is checked against eager on a GPU in tests/test_graph_step.py."""
     import legged_lab.algorithms.ppo as ppo_module
+    from legged_lab.utils import cuda_graph
 
     monkeypatch.setattr(ppo_module, "CAPTURE_DEVICES", ("cpu",))
-    monkeypatch.setattr(ppo_module, "capture_cuda_graph", _fake_cuda_graph)
+    monkeypatch.setattr(cuda_graph, "capture_training_step", _fake_cuda_graph)
     _, eager = _filled_pair(0.01)
     _, captured = _filled_pair(0.01)
     captured.capture_update = True
@@ -219,9 +220,10 @@ def test_captured_update_with_an_uneven_split_matches_the_eager_one(monkeypatch)
     """num_mini_batches not dividing the rollout: rsl-rl 5.5 drops the remainder (captured), 6 makes
     mini-batches of unequal sizes (run eagerly); either way the eager update's result."""
     import legged_lab.algorithms.ppo as ppo_module
+    from legged_lab.utils import cuda_graph
 
     monkeypatch.setattr(ppo_module, "CAPTURE_DEVICES", ("cpu",))
-    monkeypatch.setattr(ppo_module, "capture_cuda_graph", _fake_cuda_graph)
+    monkeypatch.setattr(cuda_graph, "capture_training_step", _fake_cuda_graph)
     _, eager = _filled_pair(0.01)
     _, captured = _filled_pair(0.01)
     captured.capture_update = True

@@ -309,22 +309,20 @@ def test_physics_profile_on_gpu_accounts_for_the_solver():
 
 
 def test_contact_forces_of_the_last_substep_alone_equal_those_computed_every_substep(monkeypatch):
-    """The simulator runs rne_postconstraint (contact forces) in a control step's last substep only; the
-    forces and the motion must be those of running it in every substep."""
+    """The env computes contact forces (rne_postconstraint) in a control step's last substep only; the forces
+    and the motion must be those of computing them in every substep."""
     from legged_lab.envs.base.legged_robot import LeggedRobot
-    from legged_lab.sim import simulator
 
     envs = [LeggedRobot(anymal_cfg(2), device="cpu") for _ in range(2)]
     actions = 0.5 * torch.sin(torch.arange(2 * 12, dtype=torch.float32)).reshape(2, 12)
     last_only, every = [], []
     for env, record in zip(envs, (last_only, every), strict=True):
         if record is every:
-            step = simulator.mjw.step
+            step = Simulator.step
 
-            def step_with_forces(m, d, _step=step):
-                m.opt.run_rne_postconstraint = True
-                _step(m, d)
-            monkeypatch.setattr(simulator.mjw, "step", step_with_forces)
+            def step_with_forces(sim, contact_forces=True, _step=step):
+                _step(sim, contact_forces=True)
+            monkeypatch.setattr(Simulator, "step", step_with_forces)
         for _ in range(30):  # falls to the ground from 0.6 m, then pushes with changing targets
             env.step(actions * (1 + len(record) % 3))
             record.append((env.contact_forces.clone(), env.sim.qpos.clone()))

@@ -14,8 +14,8 @@ without sampling. The arithmetic of the update is rsl-rl's (``tests/test_ppo.py`
 state and compares); what differs between rsl-rl versions comes from ``rsl_rl_compat``.
 
 With ``capture_update`` (CUDA only) each mini-batch step (forward, backward, gradient
-clipping, Adam step, learning-rate adaptation) is recorded once as a CUDA graph and replayed per
-mini-batch on static buffers, which removes the launch cost of its few hundred kernels. Mini-batches of
+clipping, Adam step, learning-rate adaptation) is recorded once as a CUDA graph (legged_lab.utils.cuda_graph)
+and replayed per mini-batch on static buffers, which removes the launch cost of its few hundred kernels. Mini-batches of
 unequal sizes (rsl-rl 6, where num_mini_batches does not divide the rollout) run eagerly.
 
 Configurations this does not cover (recurrent models, RND, symmetry, multi-GPU, mixed precision)
@@ -37,26 +37,9 @@ from legged_lab.algorithms.rsl_rl_compat import (
     mini_batch_permutation,
     update_result,
 )
-from legged_lab.utils.errors import GraphCaptureError
+from legged_lab.utils import cuda_graph
 
 CAPTURE_DEVICES = ("cuda",)
-
-
-def capture_cuda_graph(step, reset, device, warmup_steps: int = 3):
-    """A CUDA graph of step() (torch's whole-network recipe): warm-up calls on a side stream, then
-    reset() (gradients to None, so that the graph's backward writes them afresh) and the capture."""
-    side = torch.cuda.Stream(device)
-    side.wait_stream(torch.cuda.current_stream(device))
-    with torch.cuda.stream(side):
-        for _ in range(warmup_steps):
-            reset()
-            step()
-    torch.cuda.current_stream(device).wait_stream(side)
-    reset()
-    graph = torch.cuda.CUDAGraph()
-    with torch.cuda.graph(graph):
-        step()
-    return graph
 
 
 class SyncFreePPO(PPO):
@@ -240,7 +223,7 @@ class SyncFreePPO(PPO):
         return [id(t) for t in [*self.actor.parameters(), *self.critic.parameters(), *state]]
 
     def _capture_update(self, sources: dict, first_idx: torch.Tensor) -> None:
-        """Record _mini_batch_step as a CUDA graph. Capturing needs warm-up steps on a side stream, which
+        """Record _mini_batch_step as a CUDA graph. Capturing needs warm-up steps (on a side stream), which
         move the weights, the optimizer's moments and the learning rate: all are restored after."""
         for group in self.optimizer.param_groups:
             group["capturable"] = True  # for the capture itself; the replays do not read it
@@ -254,11 +237,9 @@ class SyncFreePPO(PPO):
         saved_state = {p: {k: v.clone() for k, v in st.items()} for p, st in self.optimizer.state.items()}
         saved_lr, saved_sums = self._lr.clone(), self._sums.clone()
 
-        try:
-            self._update_graph = capture_cuda_graph(lambda: self._mini_batch_step(batch),
-                                                    lambda: self.optimizer.zero_grad(set_to_none=True), self.device)
-        except RuntimeError as exc:
-            raise GraphCaptureError("the PPO mini-batch step", "algorithm.capture_update", exc) from exc
+        self._update_graph = cuda_graph.capture_training_step(
+            lambda: self._mini_batch_step(batch), lambda: self.optimizer.zero_grad(set_to_none=True),
+            "the PPO update", "algorithm.capture_update", self.device)
 
         with torch.no_grad():
             for p, saved in zip(params, saved_params, strict=True):

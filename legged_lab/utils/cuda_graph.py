@@ -33,7 +33,7 @@ from tensordict import TensorDict
 from legged_lab.utils.errors import GraphCaptureError
 
 
-def capture(fn: Callable[[], Any], stage: str, switch: str, device: torch.device,
+def capture(fn: Callable[[], Any], stage: str, switch: str | None, device: torch.device,
             warp_device=None) -> tuple[torch.cuda.CUDAGraph, Any]:
     """Record ``fn()`` as a CUDA graph; returns the graph and what ``fn`` returned (its outputs, which every
     replay rewrites). ``fn`` must have run eagerly before. With ``warp_device`` the capture runs on the current
@@ -84,7 +84,7 @@ class CapturedStage:
     copied into the tensor the graph reads, and that tensor is put back in the attribute.
     """
 
-    def __init__(self, stage_fn: Callable[..., Any], stage: str, switch: str, device: torch.device, warp_device,
+    def __init__(self, stage_fn: Callable[..., Any], stage: str, switch: str | None, device: torch.device, warp_device,
                  enabled: bool, inputs: tuple[torch.Tensor, ...] = (),
                  rebindable: tuple[tuple[object, str], ...] = ()) -> None:
         self.stage_fn = stage_fn
@@ -137,7 +137,7 @@ def warm_up_on_side_stream(step: Callable[[], None], before_each: Callable[[], N
     torch.cuda.current_stream(device).wait_stream(side)
 
 
-def capture_training_step(step: Callable[[], None], before_each: Callable[[], None], stage: str, switch: str,
+def capture_training_step(step: Callable[[], None], before_each: Callable[[], None], stage: str, switch: str | None,
                           device: torch.device, warmup_steps: int = 3) -> torch.cuda.CUDAGraph:
     """A CUDA graph of ``step()`` (torch's whole-network recipe): warm-up calls on a side stream, then
     ``before_each()`` (gradients to None, so that the graph's backward writes them afresh) and the capture. The

@@ -12,16 +12,16 @@ class UserError(Exception):
 
 
 class GraphCaptureError(RuntimeError):
-    """Recording a stage (the env step, the PPO update) as a CUDA graph failed: a bug, not a user error.
+    """Recording a stage (the env step or reset, the PPO update) as a CUDA graph failed: a bug, not a user error.
 
     The usual cause is a host read inside the stage (``.item()``, ``bool(tensor)``, a Python ``if`` on a
     tensor, ``torch.tensor(list)`` on the GPU, printing a tensor) in a term or a subclass.
     """
 
-    def __init__(self, stage: str, switch: str, cause: BaseException) -> None:
+    def __init__(self, stage: str, switch: str | None, cause: BaseException) -> None:
         first = (str(cause).strip().splitlines() or [type(cause).__name__])[0][:300]
+        eagerly = f" To run this stage eagerly, set --set {switch}=False" if switch else ""
         super().__init__(
             f"capturing {stage} as a CUDA graph failed ({type(cause).__name__}: {first}). The usual cause is a "
             "host read in it (.item(), bool(tensor), an if on a tensor, torch.tensor(list) on the GPU); "
-            "torch.cuda.set_sync_debug_mode('error') finds it. To run this stage eagerly, set "
-            f"--set {switch}=False")
+            f"torch.cuda.set_sync_debug_mode('error') finds it.{eagerly}")

@@ -1,0 +1,117 @@
+"""legged_lab.utils.cuda_graph's bookkeeping on the CPU, with a stand-in for the CUDA capture (a replay that reruns
+the recorded function, which is what a graph replay does): eager warm-up, static inputs, copies of the outputs,
+rebound attributes. The CUDA graphs themselves are checked against eager runs on a GPU in test_graph_step.py."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import pytest
+import torch
+
+from legged_lab.utils import cuda_graph
+from legged_lab.utils.errors import GraphCaptureError
+
+
+@pytest.fixture
+def fake_capture(monkeypatch):
+    calls = []
+
+    def capture(fn, stage, switch, device, warp_device=None):
+        # A capture runs nothing and the replay after it runs the stage; here the "capture" runs it (to have its
+        # outputs), so the first replay does nothing.
+        calls.append(stage)
+        replays = []
+
+        def replay():
+            if replays:
+                fn()
+            replays.append(1)
+        return SimpleNamespace(replay=replay), fn()
+
+    monkeypatch.setattr(cuda_graph, "capture", capture)
+    return calls
+
+
+class _Counter:
+    """A stage over persistent state: total += inputs, and a rebindable step count."""
+
+    def __init__(self):
+        self.total = torch.zeros(3)
+        self.count = torch.zeros((), dtype=torch.long)
+        self.seen = []  # the input tensor of every call
+
+    def step(self, x: torch.Tensor):
+        self.seen.append(x)
+        self.total += x
+        self.count += 1
+        return {"total": self.total, "count": self.count}
+
+
+def _stage(counter, enabled=True):
+    return cuda_graph.CapturedStage(counter.step, "the counter", "x.capture", torch.device("cuda"), None, enabled,
+                                    inputs=(torch.zeros(3),), rebindable=((counter, "count"),))
+
+
+def test_a_stage_runs_eagerly_first_then_is_captured_once_and_replayed_on_static_inputs(fake_capture):
+    counter = _Counter()
+    stage = _stage(counter)
+    x = torch.ones(3)
+    first = stage(x)
+    assert counter.seen[-1] is x and first["total"] is counter.total  # warm-up: eager, on the caller's tensors
+    assert fake_capture == [] and stage.graph is None
+    outputs = [stage(torch.full((3,), float(k))) for k in (2, 3, 4)]
+    assert fake_capture == ["the counter"]  # captured at the second call, never again
+    static = counter.seen[-1]
+    assert static is not x and all(seen is static for seen in counter.seen[1:])  # the static input buffer
+    assert [float(o["total"][0]) for o in outputs] == [3.0, 6.0, 10.0]
+    # Each replay hands out its own copies: an output kept from one call is not changed by the next.
+    assert outputs[0]["total"] is not counter.total and outputs[0]["total"].data_ptr() != outputs[1]["total"].data_ptr()
+    assert [int(o["count"]) for o in outputs] == [2, 3, 4]
+
+
+def test_a_replaced_attribute_reaches_the_tensor_the_graph_reads(fake_capture):
+    counter = _Counter()
+    stage = _stage(counter)
+    stage(torch.ones(3))
+    stage(torch.ones(3))  # captured with counter.count
+    captured = counter.count
+    counter.count = torch.tensor(7)  # rsl-rl's env.episode_length_buf = torch.randint_like(...)
+    out = stage(torch.ones(3))
+    assert counter.count is captured  # put back
+    assert int(out["count"]) == 8 and int(captured) == 8
+
+
+def test_a_disabled_stage_always_runs_eagerly(fake_capture):
+    counter = _Counter()
+    stage = _stage(counter, enabled=False)
+    xs = [torch.full((3,), float(k)) for k in range(4)]
+    for x in xs:
+        assert stage(x)["total"] is counter.total
+    assert counter.seen == xs and fake_capture == [] and stage.graph is None
+    cpu = cuda_graph.CapturedStage(counter.step, "s", "x", torch.device("cpu"), None, True, inputs=(xs[0],))
+    cpu(xs[0])
+    cpu(xs[1])
+    assert cpu.graph is None and counter.seen[-1] is xs[1]  # on the CPU a stage is never captured
+
+
+def test_copies_of_outputs_are_fresh_tensors_of_the_same_values():
+    from tensordict import TensorDict
+
+    obs = TensorDict({"policy": torch.arange(6.0).reshape(2, 3)}, batch_size=[2])
+    outputs = (obs, {"a": torch.ones(2)}, [torch.zeros(1)], None)
+    copied = cuda_graph.copy_outputs(outputs)
+    assert isinstance(copied, tuple) and isinstance(copied[0], TensorDict) and copied[3] is None
+    assert torch.equal(copied[0]["policy"], obs["policy"])
+    assert copied[0]["policy"].data_ptr() != obs["policy"].data_ptr()
+    assert copied[1]["a"] is not outputs[1]["a"] and torch.equal(copied[1]["a"], outputs[1]["a"])
+    assert copied[2][0] is not outputs[2][0]
+
+
+def test_a_failed_capture_names_the_stage_and_the_switch():
+    error = GraphCaptureError("the env step", "sim.capture_env_step",
+                              RuntimeError("operation not permitted when stream is capturing\nmore"))
+    message = str(error)
+    assert "capturing the env step as a CUDA graph failed (RuntimeError: operation not permitted" in message
+    assert "--set sim.capture_env_step=False" in message and "more" not in message
+    assert "--set" not in str(GraphCaptureError("the bare physics step", None, RuntimeError("x")))
