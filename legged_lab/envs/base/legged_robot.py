@@ -5,7 +5,9 @@ zero-copy views of the simulator's warp arrays. ``step()`` never synchronizes wi
 command resampling and logging are masked tensor operations, not index lists.
 
 Reward terms are ``_reward_<name>`` methods and observation terms ``_obs_<name>`` methods; the
-config lists which are used (non-zero reward scales; observation name lists).
+config lists which are used (non-zero reward scales; observation name lists). A term's decorator
+(legged_lab.envs.base.terms) declares its observation scale and noise, or its reward parameters and
+the per-world buffers it keeps; the env applies them.
 """
 
 from __future__ import annotations
@@ -18,6 +20,19 @@ from tensordict import TensorDict
 
 from legged_lab.algorithms.rsl_rl_compat import VecEnv
 from legged_lab.envs.base.legged_robot_config import ENV_RULES, LeggedRobotCfg
+from legged_lab.envs.base.terms import (
+    OBS_PREFIX,
+    REWARD_PREFIX,
+    Buffer,
+    column_values,
+    declared_buffers,
+    observation,
+    observation_spec,
+    reads_feet,
+    reward,
+    reward_params,
+    term_names,
+)
 from legged_lab.robots.description import build_robot
 from legged_lab.sim.simulator import Simulator
 from legged_lab.terrains import HeightLookup
@@ -29,8 +44,6 @@ from legged_lab.utils.validation import check_device, check_values
 # The config field of each per-joint table _match_by_name reads, for its messages.
 JOINT_TABLES = {"angle": "init_state.default_joint_angles", "stiffness": "control.stiffness",
                 "damping": "control.damping"}
-# Reward terms that read the feet (asset.foot_name): without feet they would pay nothing, silently.
-FOOT_TERMS = ("feet_air_time", "stumble", "feet_contact_forces")
 
 
 def _match_by_name(names: list[str], table: dict, what: str, required: bool) -> np.ndarray:
@@ -140,10 +153,12 @@ class LeggedRobot(VecEnv):
             return torch.tensor(_bodies_matching(names, patterns, field), dtype=torch.long, device=self.device)
 
         self.feet_indices = indices(feet, "asset.foot_name")
+        self.num_feet = len(self.feet_indices)
         self.penalised_contact_indices = indices(a.penalize_contacts_on, "asset.penalize_contacts_on")
         self.termination_contact_indices = indices(a.terminate_after_contacts_on, "asset.terminate_after_contacts_on")
+        # A term that reads the feet (terms.reward(feet=True)) would pay nothing without them, silently.
         scales = class_to_dict(self.cfg.rewards.scales)
-        feet_terms = [term for term in FOOT_TERMS if scales.get(term, 0)]
+        feet_terms = [term for term, scale in scales.items() if scale and reads_feet(type(self), term)]
         if feet_terms and not feet:
             term = feet_terms[0]
             raise ConfigError(f"rewards.scales.{term}={scales[term]} reads the feet, but asset.foot_name is "
@@ -196,8 +211,6 @@ class LeggedRobot(VecEnv):
         bounds = torch.tensor([r.lin_vel_x, r.lin_vel_y, r.ang_vel_yaw, r.heading], device=dev)
         bounds = bounds[: self.commands.shape[1]]
         self._command_low, self._command_span = bounds[:, 0], bounds[:, 1] - bounds[:, 0]
-        os = self.cfg.normalization.obs_scales
-        self.commands_scale = torch.tensor([os.lin_vel, os.lin_vel, os.ang_vel], device=dev)
         self.rew_buf = torch.zeros(n, device=dev)
         self.reset_buf = torch.ones(n, dtype=torch.long, device=dev)
         self.time_out_buf = torch.zeros(n, dtype=torch.bool, device=dev)
@@ -212,8 +225,6 @@ class LeggedRobot(VecEnv):
         self.collect_task_metrics = False
         self.step_metrics: dict[str, torch.Tensor] = {}
 
-        self.feet_air_time = torch.zeros(n, len(self.feet_indices), device=dev)
-        self.last_contacts = torch.zeros(n, len(self.feet_indices), dtype=torch.bool, device=dev)
         self.friction_coeffs = torch.full((n, 1), self.cfg.terrain.static_friction, device=dev)
         self.added_mass = torch.zeros(n, 1, device=dev)
         self.extras: dict = {"log": {}, "time_outs": self.time_out_buf}
@@ -238,14 +249,33 @@ class LeggedRobot(VecEnv):
         self.terrain_types = torch.div(torch.arange(n, device=dev), n / t.num_cols, rounding_mode="floor").long()
         self.env_origins = self.terrain_origins[self.terrain_levels, self.terrain_types].clone()
 
+    def _init_term_buffers(self) -> None:
+        """The per-world buffers the terms declare (terms.Buffer), as env attributes; reset_idx resets them."""
+        self._term_buffers = []
+        for name, (buffer, method) in declared_buffers(type(self)).items():
+            if hasattr(self, name):
+                raise TypeError(f"{method} declares the buffer {name!r}, but {type(self).__name__} already has an "
+                                "attribute of that name: rename the buffer")
+            tensor = torch.full((self.num_envs, *buffer.sizes(self)), buffer.fill, dtype=buffer.dtype,
+                                device=self.device)
+            setattr(self, name, tensor)
+            mask_shape = (self.num_envs,) + (1,) * (tensor.dim() - 1)  # a world mask broadcast over the buffer
+            self._term_buffers.append((tensor, mask_shape, buffer.fill))
+
     def _prepare_reward_function(self) -> None:
-        """Collect _reward_<name> for every non-zero scale; scales are multiplied by dt once here."""
+        """Collect _reward_<name> for every non-zero scale; scales are multiplied by dt once here. Also
+        allocates the buffers of every term (observations' too: this runs first)."""
+        self._init_term_buffers()
         scales = class_to_dict(self.cfg.rewards.scales)
         self.reward_scales = {k: float(v) * self.dt for k, v in scales.items() if v != 0}
         for name in self.reward_scales:
-            if not hasattr(self, f"_reward_{name}"):
-                known = sorted(m[len("_reward_"):] for m in dir(self) if m.startswith("_reward_"))
+            if not hasattr(self, f"{REWARD_PREFIX}{name}"):
+                known = term_names(type(self), REWARD_PREFIX)
                 raise ConfigError(f"unknown reward term '{name}' in rewards.scales; known terms: {', '.join(known)}")
+            for param in reward_params(type(self), name):
+                if not hasattr(self.cfg.rewards, param):
+                    raise ConfigError(f"reward term '{name}' reads rewards.{param}, which the config does not have: "
+                                      f"add {param} to the rewards section")
         self.reward_names = [k for k in self.reward_scales if k != "termination"]
         self.reward_functions = [getattr(self, f"_reward_{k}") for k in self.reward_names]
         # One column per term (termination last, kept even at scale 0): a step's terms are combined
@@ -269,36 +299,40 @@ class LeggedRobot(VecEnv):
         self.last_episode_sums = columns(self.last_episode_sum_matrix)
 
     def _prepare_observations(self) -> None:
+        """The terms of each group, and per column of each group its scale and (policy group) noise amplitude,
+        from the terms' declarations (terms.observation) and their widths."""
         obs_cfg = self.cfg.observations
         for group in ("policy", "critic"):
             for name in getattr(obs_cfg, group):
-                if not hasattr(self, f"_obs_{name}"):
-                    known = sorted(m[len("_obs_"):] for m in dir(self) if m.startswith("_obs_"))
+                if not hasattr(self, f"{OBS_PREFIX}{name}"):
+                    known = term_names(type(self), OBS_PREFIX)
                     raise ConfigError(f"unknown observation term '{name}' in observations.{group}; "
                                       f"known terms: {', '.join(known)}")
         # Each term is computed once per step, also when both groups use it (they usually are the same list).
         self._obs_names = {g: list(getattr(obs_cfg, g)) for g in ("policy", "critic")}
-        self._obs_fns = {name: getattr(self, f"_obs_{name}") for names in self._obs_names.values() for name in names}
+        self._obs_fns = {name: getattr(self, f"{OBS_PREFIX}{name}") for names in self._obs_names.values()
+                         for name in names}
         self._obs_groups_shared = self._obs_names["critic"] == self._obs_names["policy"]
-        # Noise vector of the policy group, built from the sizes of the terms.
-        noise_table = self._observation_noise()
-        parts = [torch.full((self._obs_fns[name]().shape[1],), noise_table.get(name, 0.0), device=self.device)
-                 for name in self._obs_names["policy"]]
-        self.noise_scale_vec = torch.cat(parts) * self.cfg.noise.noise_level
+        obs_scales, noise_scales = self.cfg.normalization.obs_scales, self.cfg.noise.noise_scales
+        scales, noise = {}, {}
+        for name, fn in self._obs_fns.items():
+            value = fn()
+            if value.dim() != 2 or value.shape[0] != self.num_envs:
+                raise ValueError(f"{OBS_PREFIX}{name} returned shape {tuple(value.shape)}; an observation term "
+                                 f"returns (num_envs, k) = ({self.num_envs}, k)")
+            spec = observation_spec(type(self), name)
+            scales[name] = column_values(obs_scales, spec.scale, value.shape[1], name, "normalization.obs_scales")
+            amplitude = 0.0 if spec.noise is None else column_values(noise_scales, spec.noise, 1, name,
+                                                                     "noise.noise_scales")[0]
+            noise[name] = [amplitude * scale for scale in scales[name]]  # in observation (scaled) units
+
+        def columns(table, group):
+            return torch.tensor([v for name in self._obs_names[group] for v in table[name]], device=self.device)
+
+        self._obs_scale_vecs = {group: columns(scales, group) for group in ("policy", "critic")}
+        self.noise_scale_vec = columns(noise, "policy") * self.cfg.noise.noise_level
         self.add_noise = self.cfg.noise.add_noise
         self.num_obs = int(self.noise_scale_vec.shape[0])
-
-    def _observation_noise(self) -> dict[str, float]:
-        """Uniform noise amplitude per observation term, in observation (scaled) units."""
-        ns, os = self.cfg.noise.noise_scales, self.cfg.normalization.obs_scales
-        return {
-            "base_lin_vel": ns.lin_vel * os.lin_vel,
-            "base_ang_vel": ns.ang_vel * os.ang_vel,
-            "projected_gravity": ns.gravity,
-            "dof_pos": ns.dof_pos * os.dof_pos,
-            "dof_vel": ns.dof_vel * os.dof_vel,
-            "height_scan": ns.height_measurements * os.height_measurements,
-        }
 
     def _randomize_model(self) -> None:
         """Per-world friction and base mass (legged_gym's domain randomization), drawn once."""
@@ -516,8 +550,8 @@ class LeggedRobot(VecEnv):
         self.actions.masked_fill_(col, 0.0)
         self.last_actions.masked_fill_(col, 0.0)
         self.last_dof_vel.masked_fill_(col, 0.0)
-        self.feet_air_time.masked_fill_(col, 0.0)
-        self.last_contacts.masked_fill_(col, False)
+        for buffer, mask_shape, fill in self._term_buffers:
+            buffer.masked_fill_(mask.view(mask_shape), fill)
         self._update_logs(mask)
         self.episode_length_buf.masked_fill_(mask, 0)
 
@@ -598,10 +632,12 @@ class LeggedRobot(VecEnv):
 
     def compute_observations(self) -> None:
         clip = self.cfg.normalization.clip_observations
-        terms = {name: fn() for name, fn in self._obs_fns.items()}
-        policy = torch.cat([terms[name] for name in self._obs_names["policy"]], dim=-1)
+        terms = {name: fn() for name, fn in self._obs_fns.items()}  # raw quantities
+        scales = self._obs_scale_vecs
+        policy = torch.cat([terms[name] for name in self._obs_names["policy"]], dim=-1) * scales["policy"]
         shared = self._obs_groups_shared
-        critic = policy if shared else torch.cat([terms[name] for name in self._obs_names["critic"]], dim=-1)
+        critic = policy if shared else (
+            torch.cat([terms[name] for name in self._obs_names["critic"]], dim=-1) * scales["critic"])
         if self.add_noise:  # the policy's observations only: the critic sees them clean
             policy = policy + (2.0 * torch.rand_like(policy) - 1.0) * self.noise_scale_vec
         policy = torch.clamp(policy, -clip, clip)
@@ -640,24 +676,30 @@ class LeggedRobot(VecEnv):
         }
 
     # ---------------------------------------------------------------------------------------------
-    # observation terms (scaled)
+    # observation terms (raw; scale and noise: normalization.obs_scales and noise.noise_scales entries)
+    @observation(scale="lin_vel", noise="lin_vel")
     def _obs_base_lin_vel(self):
-        return self.base_lin_vel * self.cfg.normalization.obs_scales.lin_vel
+        return self.base_lin_vel
 
+    @observation(scale="ang_vel", noise="ang_vel")
     def _obs_base_ang_vel(self):
-        return self.base_ang_vel * self.cfg.normalization.obs_scales.ang_vel
+        return self.base_ang_vel
 
+    @observation(noise="gravity")
     def _obs_projected_gravity(self):
         return self.projected_gravity
 
+    @observation(scale=("lin_vel", "lin_vel", "ang_vel"))  # x, y velocity and yaw rate; the heading is not observed
     def _obs_commands(self):
-        return self.commands[:, :3] * self.commands_scale
+        return self.commands[:, :3]
 
+    @observation(scale="dof_pos", noise="dof_pos")
     def _obs_dof_pos(self):
-        return (self.dof_pos - self.default_dof_pos) * self.cfg.normalization.obs_scales.dof_pos
+        return self.dof_pos - self.default_dof_pos
 
+    @observation(scale="dof_vel", noise="dof_vel")
     def _obs_dof_vel(self):
-        return self.dof_vel * self.cfg.normalization.obs_scales.dof_vel
+        return self.dof_vel
 
     def _obs_actions(self):
         return self.actions
@@ -671,10 +713,10 @@ class LeggedRobot(VecEnv):
     def _obs_base_height(self):
         return self.root_pos[:, 2:3]
 
+    @observation(scale="height_measurements", noise="height_measurements")
     def _obs_height_scan(self):
         heights = self._measure_heights()
-        scan = torch.clip(self.root_pos[:, 2:3] - 0.5 - heights, -1.0, 1.0)
-        return scan * self.cfg.normalization.obs_scales.height_measurements
+        return torch.clip(self.root_pos[:, 2:3] - 0.5 - heights, -1.0, 1.0)
 
     # ---------------------------------------------------------------------------------------------
     # reward terms (unscaled; legged_gym's definitions)
@@ -687,11 +729,12 @@ class LeggedRobot(VecEnv):
     def _reward_orientation(self):
         return torch.sum(torch.square(self.projected_gravity[:, :2]), dim=1)
 
-    def _reward_base_height(self):
+    @reward(params=("base_height_target",))
+    def _reward_base_height(self, base_height_target):
         if self.heightfield:
             height = torch.mean(self.root_pos[:, 2:3] - self.measured_heights, dim=1)
-            return torch.square(height - self.cfg.rewards.base_height_target)
-        return torch.square(self.root_pos[:, 2] - self.cfg.rewards.base_height_target)
+            return torch.square(height - base_height_target)
+        return torch.square(self.root_pos[:, 2] - base_height_target)
 
     def _reward_torques(self):
         return torch.sum(torch.square(self.torques), dim=1)
@@ -717,22 +760,28 @@ class LeggedRobot(VecEnv):
         above = (self.dof_pos - self.dof_pos_limits[:, 1]).clip(min=0.0)
         return torch.sum(below + above, dim=1)
 
-    def _reward_dof_vel_limits(self):
-        excess = torch.abs(self.dof_vel) - self.dof_vel_limits * self.cfg.rewards.soft_dof_vel_limit
+    @reward(params=("soft_dof_vel_limit",))
+    def _reward_dof_vel_limits(self, soft_dof_vel_limit):
+        excess = torch.abs(self.dof_vel) - self.dof_vel_limits * soft_dof_vel_limit
         return torch.sum(excess.clip(min=0.0, max=1.0), dim=1)
 
-    def _reward_torque_limits(self):
-        excess = torch.abs(self.torques) - self.torque_limits * self.cfg.rewards.soft_torque_limit
+    @reward(params=("soft_torque_limit",))
+    def _reward_torque_limits(self, soft_torque_limit):
+        excess = torch.abs(self.torques) - self.torque_limits * soft_torque_limit
         return torch.sum(excess.clip(min=0.0), dim=1)
 
-    def _reward_tracking_lin_vel(self):
+    @reward(params=("tracking_sigma",))
+    def _reward_tracking_lin_vel(self, tracking_sigma):
         error = torch.sum(torch.square(self.commands[:, :2] - self.base_lin_vel[:, :2]), dim=1)
-        return torch.exp(-error / self.cfg.rewards.tracking_sigma)
+        return torch.exp(-error / tracking_sigma)
 
-    def _reward_tracking_ang_vel(self):
+    @reward(params=("tracking_sigma",))
+    def _reward_tracking_ang_vel(self, tracking_sigma):
         error = torch.square(self.commands[:, 2] - self.base_ang_vel[:, 2])
-        return torch.exp(-error / self.cfg.rewards.tracking_sigma)
+        return torch.exp(-error / tracking_sigma)
 
+    # air time per foot, and each foot's contact of the previous step
+    @reward(feet=True, buffers={"feet_air_time": Buffer("num_feet"), "last_contacts": Buffer("num_feet", torch.bool)})
     def _reward_feet_air_time(self):
         # Reward steps of more than 0.5 s, paid once at touch-down. PhysX-era contact filtering:
         # a foot counts as in contact if it was in contact now or in the previous step.
@@ -746,6 +795,7 @@ class LeggedRobot(VecEnv):
         self.feet_air_time *= ~contact_filt
         return rew
 
+    @reward(feet=True)
     def _reward_stumble(self):
         forces = self.contact_forces[:, self.feet_indices, :]
         return torch.any(torch.norm(forces[:, :, :2], dim=2) > 5.0 * torch.abs(forces[:, :, 2]), dim=1).float()
@@ -754,6 +804,7 @@ class LeggedRobot(VecEnv):
         still = torch.norm(self.commands[:, :2], dim=1) < 0.1
         return torch.sum(torch.abs(self.dof_pos - self.default_dof_pos), dim=1) * still
 
-    def _reward_feet_contact_forces(self):
+    @reward(params=("max_contact_force",), feet=True)
+    def _reward_feet_contact_forces(self, max_contact_force):
         forces = torch.norm(self.contact_forces[:, self.feet_indices, :], dim=-1)
-        return torch.sum((forces - self.cfg.rewards.max_contact_force).clip(min=0.0), dim=1)
+        return torch.sum((forces - max_contact_force).clip(min=0.0), dim=1)

@@ -12,6 +12,7 @@ import math
 import torch
 
 from legged_lab.envs.base.legged_robot import LeggedRobot
+from legged_lab.envs.base.terms import observation
 from legged_lab.utils.config import ConfigError
 from legged_lab.utils.math import quat_mul_matrix, quat_rotate
 from legged_lab.utils.validation import FRACTION, NON_NEGATIVE
@@ -95,24 +96,24 @@ class CubeBot(LeggedRobot):
     def corner_height(self) -> torch.Tensor:
         return self.body_pos[:, self.first_corner, 2]
 
-    # observation terms
+    # observation terms (no noise: the write-up adds none)
+    @observation(scale="root_pos")
     def _obs_root_pos(self):
-        return self.root_pos * self.cfg.normalization.obs_scales.root_pos
+        return self.root_pos
 
     def _obs_root_quat(self):
         return self.root_quat
 
+    @observation(scale="lin_vel")
     def _obs_root_lin_vel(self):
-        return self.root_lin_vel_w * self.cfg.normalization.obs_scales.lin_vel
+        return self.root_lin_vel_w
 
+    @observation(scale="ang_vel")
     def _obs_root_ang_vel(self):
-        return quat_rotate(self.root_quat, self.root_ang_vel_b) * self.cfg.normalization.obs_scales.ang_vel
+        return quat_rotate(self.root_quat, self.root_ang_vel_b)
 
     def _obs_wheel_vel(self):
         return self.wheel_speed_normalized
-
-    def _observation_noise(self) -> dict[str, float]:
-        return {}
 
     # reward terms
     def _reward_corner_height(self):
