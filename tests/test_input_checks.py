@@ -70,7 +70,9 @@ BAD_ENV_VALUES = [
     ("normalization.clip_actions", 0.0, "number > 0"),
     ("sim.overflow_check_interval", 0, "integer >= 1"),
     ("terrain.num_rows", 0, "integer >= 1"),
-    ("terrain.terrain_proportions", [0.5, 0.5], "5 numbers"),
+    ("terrain.terrain_proportions", {"stairs_up": -0.5, "pits": 1.0}, "share >= 0"),
+    ("terrain.terrain_proportions", [0.1] * 9, "at most 8 shares"),
+    ("terrain.terrain_proportions", [0.0, 0.0], "a share > 0"),
 ]
 
 

@@ -1,6 +1,9 @@
-"""The curriculum heightfield: generator, torch height lookup vs MuJoCo's surface, anymal_rough env."""
+"""The curriculum heightfield: generator, terrain types by name, torch height lookup vs MuJoCo's surface,
+anymal_rough env."""
 
 from __future__ import annotations
+
+from types import SimpleNamespace
 
 import mujoco
 import numpy as np
@@ -11,7 +14,9 @@ from conftest import make_deterministic
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.robots.description import build_robot
 from legged_lab.tasks import registry
-from legged_lab.terrains import HeightLookup, Terrain, generate_terrain
+from legged_lab.terrains import TERRAIN_TYPES, HeightLookup, Terrain, Tile, generate_terrain, terrain_type
+from legged_lab.terrains.terrain_types import terrain_shares
+from legged_lab.utils.config import ConfigError
 
 
 def rough_cfg(num_envs: int = 4):
@@ -52,7 +57,7 @@ def test_generator_is_deterministic_and_shaped(terrain_cfg):
     assert a.heights.shape == (c.num_cols * 80 + 2 * 20, c.num_rows * 80 + 2 * 20)
     assert a.env_origins.shape == (c.num_rows, c.num_cols, 3)
     np.testing.assert_allclose(a.env_origins[2, 3, :2], [2.5 * c.terrain_length, 3.5 * c.terrain_width])
-    # Proportions [0.1, 0.1, 0.35, 0.25, 0.2] over 10 columns (legged_gym's choice = j / num_cols + 0.001).
+    # Shares 0.05, 0.05, 0.1, 0.35, 0.25, 0.2 over 10 columns (legged_gym's choice = j / num_cols + 0.001).
     assert a.tile_types == ["pit_slope", "rough_slope", "stairs_up", "stairs_up", "stairs_up", "stairs_up",
                             "stairs_down", "stairs_down", "discrete_obstacles", "discrete_obstacles"]
     # Flat border at 0, flat 2 x 2 m platform at every tile centre at the origin's height.
@@ -86,7 +91,7 @@ def test_lookup_reads_mujoco_row_order():
     # heights[r, c] = c + 100 r grows along +x and +y, so the min of a cell's vertices is its own.
     heights = np.add.outer(100.0 * np.arange(6), np.arange(9))
     t = Terrain(heights=heights, horizontal_scale=0.5, origin=np.array([-1.0, 2.0]), env_origins=np.zeros((1, 1, 3)),
-                tile_types=[], tile_difficulty=np.zeros(1))
+                tile_types=[], tile_difficulty=np.zeros(1), flat_half_width=np.zeros((1, 1)))
     lookup = HeightLookup(t, "cpu")
     xy = torch.tensor([[-1.0 + 0.5 * 3 + 0.2, 2.0 + 0.5 * 4 + 0.1], [-1.0 + 0.01, 2.0 + 0.01], [-9.0, 99.0]])
     np.testing.assert_allclose(lookup(xy).numpy(), [403.0, 0.0, 400.0])
@@ -178,3 +183,146 @@ def test_curriculum_moves_levels(rough_env):
     env.root_pos[:, :2] = env.env_origins[:, :2] + torch.tensor([[0.5, 0.0], [5.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
     env.reset_idx(torch.ones(4, dtype=torch.bool))
     assert env.terrain_levels[0] == 0 and 0 <= int(env.terrain_levels[1]) < 3
+
+
+# ------------------------------------------------------------------------------------------------
+# terrain types by name; legged_gym's stepping stones, gaps and pits
+def single_type(name: str, rows: int = 10):
+    """A 10-level terrain of the one type ``name``; its tiles in [x, y] order."""
+    cfg = rough_cfg().terrain
+    cfg.num_rows, cfg.num_cols, cfg.terrain_proportions = rows, 1, {name: 1.0}
+    t = generate_terrain(cfg)
+    return t, [tile(t, cfg, i, 0).T for i in range(rows)]
+
+
+def runs(line: np.ndarray) -> list[tuple[float, int]]:
+    """(value, length) of the runs of equal values along ``line``."""
+    edges = np.flatnonzero(np.diff(line)) + 1
+    return [(float(part[0]), len(part)) for part in np.split(line, edges)]
+
+
+def test_stepping_stones_shrink_with_difficulty():
+    t, tiles = single_type("stepping_stones")
+    # legged_gym: stones of 1.5 (1.05 - d) m, 0.05 m apart at d = 0 (no vertex between them) and 0.1 m after
+    stone = [15, 14, 12, 11, 9, 8, 6, 5, 3, 2]  # vertices (0.1 m): 15.75, 14.25, 12.75, ... rounded down
+    assert np.all(tiles[0] == 0.0)  # level 0: the stones touch
+    for level in range(1, 10):
+        h = tiles[level]
+        assert set(np.unique(h)) == {0.0, -10.0}
+        np.testing.assert_array_equal(h[20:60, 20:60], 0.0)  # the 4 m platform
+        assert t.env_origins[level, 0, 2] == 0.0
+        size = stone[level]
+        # rows of stones along y, one vertex apart; in a row, stones of `size` vertices one vertex apart along x
+        # (cut at the tile's edges); the first two rows lie off the platform
+        assert np.all(h[:, size] == -10.0)
+        for y in (0, size + 1):
+            inner = runs(h[:, y])[1:-1]
+            assert inner and all(n == (size if v == 0.0 else 1) for v, n in inner), (level, y, inner)
+
+
+def test_gaps_widen_with_difficulty():
+    t, tiles = single_type("gaps")
+    for level, h in enumerate(tiles):
+        width = level  # legged_gym: difficulty x 1 m, i.e. `level` vertices of 0.1 m
+        line = h[:, 40]  # through the centre along x
+        expected = [(0.0, 15 - width), (-5.0, width), (0.0, 50), (-5.0, width), (0.0, 15 - width)]
+        assert runs(line) == (expected if width else [(0.0, 80)]), level
+        np.testing.assert_array_equal(h[15:65, 15:65], 0.0)  # central square: 8 m tile - 3 m platform
+        assert h.min() == (-5.0 if level else 0.0) and t.env_origins[level, 0, 2] == 0.0
+
+
+def test_pits_deepen_with_difficulty():
+    t, tiles = single_type("pits")
+    for level, h in enumerate(tiles):
+        depth = level / 10  # legged_gym: difficulty x 1 m
+        np.testing.assert_allclose(h[20:60, 20:60], -depth)  # the 4 m pit the robot starts in
+        outside = np.ones_like(h, dtype=bool)
+        outside[20:60, 20:60] = False
+        assert np.all(h[outside] == 0.0)
+        assert t.env_origins[level, 0, 2] == pytest.approx(-depth)
+
+
+@pytest.mark.parametrize("name", ["pit_slope", "smooth_slope", "rough_slope", "stairs_up", "stairs_down",
+                                  "discrete_obstacles", "stepping_stones", "gaps", "pits"])
+def test_every_type_spawns_robots_on_a_flat_platform(name):
+    t, tiles = single_type(name)
+    for level, h in enumerate(tiles):
+        z = t.env_origins[level, 0, 2]
+        # the default spawn_xy_range (1 m) around the centre vertex (40, 40) is flat at the spawn height
+        np.testing.assert_allclose(h[30:51, 30:51], z, atol=1e-12, err_msg=f"{name} level {level}")
+        assert t.flat_half_width[level, 0] >= 1.0
+
+
+def test_a_spawn_range_off_the_platform_is_one_config_error():
+    cfg = rough_cfg().terrain
+    cfg.spawn_xy_range = 1.3  # stairs keep 2.6 m flat at their centre (legged_gym's 3 m platform less a step)
+    with pytest.raises(ConfigError, match=r"terrain\.spawn_xy_range=1\.3 .*stairs_up tiles.*at most 1\.2") as info:
+        generate_terrain(cfg)
+    assert "\n" not in str(info.value)
+    cfg.spawn_xy_range = 1.2
+    generate_terrain(cfg)
+
+
+def test_unknown_terrain_type_is_one_config_error_listing_the_known_ones():
+    cfg = rough_cfg().terrain
+    cfg.terrain_proportions = {"stairs_up": 0.5, "stairs": 0.5}
+    with pytest.raises(ConfigError) as info:
+        generate_terrain(cfg)
+    message = str(info.value)
+    assert "unknown terrain type 'stairs'" in message and "\n" not in message
+    assert all(name in message for name in ("stairs_up", "stepping_stones", "gaps", "pits"))
+
+
+def test_legged_gym_positional_proportions():
+    # legged_gym's order: smooth slope (half pit_slope), rough slope, stairs up, stairs down, obstacles,
+    # stepping stones, gaps, and pits take what is left up to 1
+    assert terrain_shares([0.2, 0.0, 0.0, 0.0, 0.0, 0.3, 0.3]) == pytest.approx(
+        {"pit_slope": 0.1, "smooth_slope": 0.1, "stepping_stones": 0.3, "gaps": 0.3, "pits": 0.2})
+    cfg = rough_cfg().terrain
+    cfg.num_rows, cfg.num_cols, cfg.terrain_proportions = 2, 10, [0.2, 0.0, 0.0, 0.0, 0.0, 0.3, 0.3]
+    assert generate_terrain(cfg).tile_types == ["pit_slope", "smooth_slope"] + ["stepping_stones"] * 3 + \
+        ["gaps"] * 3 + ["pits"] * 2
+    assert terrain_shares({"gaps": 3.0, "pits": 1.0}) == {"gaps": 0.75, "pits": 0.25}  # a dict's shares are relative
+
+
+@pytest.fixture
+def ramp_type():
+    """A terrain type registered from outside the package: a ramp along +x beyond the platform."""
+    @terrain_type("test_ramp")
+    def ramp(tile: Tile, difficulty: float) -> np.ndarray:
+        h = tile.zeros()
+        x = np.arange(tile.length_px) * tile.horizontal_scale - tile.length_px * tile.horizontal_scale / 2
+        h += np.clip(x - tile.platform_size / 2, 0.0, None)[:, None] * difficulty
+        return h
+
+    yield ramp
+    TERRAIN_TYPES.pop("test_ramp")
+
+
+def test_a_type_registered_outside_the_package_is_used_by_name(ramp_type):
+    cfg = rough_cfg().terrain
+    cfg.num_rows, cfg.num_cols, cfg.terrain_proportions = 5, 4, {"pits": 1.0, "test_ramp": 1.0}
+    t = generate_terrain(cfg)
+    assert t.tile_types == ["pits", "pits", "test_ramp", "test_ramp"]
+    h = tile(t, cfg, 4, 3).T  # difficulty 0.8: rises 0.8 m per m from 1.5 m ahead of the centre
+    np.testing.assert_allclose(h[79, :], 0.8 * (3.9 - 1.5))
+    np.testing.assert_allclose(h[:56, :], 0.0)
+    with pytest.raises(ConfigError, match="terrain type 'test_ramp' is already registered"):
+        terrain_type("test_ramp")(ramp_type)
+
+
+def test_stones_gaps_and_pits_step_and_train():
+    cfg = rough_cfg(6)
+    t = cfg.terrain
+    t.num_rows, t.num_cols, t.terrain_proportions = 3, 3, {"stepping_stones": 1, "gaps": 1, "pits": 1}
+    t.max_init_terrain_level = 2
+    env, _ = registry.make_env("anymal_rough", SimpleNamespace(device="cpu", seed=0, headless=True), env_cfg=cfg)
+    assert env.terrain.tile_types == ["stepping_stones", "gaps", "pits"]
+    for _ in range(10):
+        obs, rew, _, _ = env.step(torch.randn(6, 12))
+        assert torch.isfinite(obs["policy"]).all() and torch.isfinite(rew).all()
+    _, train_cfg = registry.get_cfgs("anymal_rough")
+    train_cfg.runner.num_steps_per_env = 4
+    runner, _, _ = registry.make_alg_runner(env, "anymal_rough", None, train_cfg=train_cfg, write_logs=False)
+    runner.learn(1)
+    assert all(torch.isfinite(p).all() for p in runner.alg.actor.parameters())

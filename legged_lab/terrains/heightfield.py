@@ -2,9 +2,9 @@
 
 The grid is ``num_rows x num_cols`` tiles of ``terrain_length x terrain_width`` m surrounded by a
 flat border. Tile row ``i`` (along world x) is the difficulty level ``i / num_rows``; tile column
-``j`` (along world y) is a terrain type chosen by ``terrain_proportions`` (cumulative, legged_gym's
-order): smooth slope, rough slope, stairs up, stairs down, discrete obstacles. Every tile has a flat
-square platform of ``platform_size`` m at its centre where robots spawn.
+``j`` (along world y) is a terrain type (legged_lab.terrains.terrain_types), the columns shared among
+the types of ``terrain_proportions`` in its order. Every tile has a flat platform at its centre where
+robots spawn.
 
 Heights are in metres and stored in MuJoCo's heightfield order: ``heights[r, c]`` is the vertex at
 world ``x = origin_x + c * horizontal_scale``, ``y = origin_y + r * horizontal_scale`` (rows along y,
@@ -19,8 +19,8 @@ import dataclasses
 import numpy as np
 import torch
 
-# Terrain type names, in the order of cfg.terrain.terrain_proportions.
-TERRAIN_TYPES = ("smooth_slope", "rough_slope", "stairs_up", "stairs_down", "discrete_obstacles")
+from legged_lab.terrains.terrain_types import TERRAIN_TYPES, Tile, terrain_shares
+from legged_lab.utils.config import ConfigError
 
 
 @dataclasses.dataclass
@@ -31,6 +31,7 @@ class Terrain:
     env_origins: np.ndarray  # (num_rows, num_cols, 3) spawn point of every tile, z = platform height
     tile_types: list[str]  # type name of each tile column
     tile_difficulty: np.ndarray  # (num_rows,) difficulty of each tile row
+    flat_half_width: np.ndarray  # (num_rows, num_cols) m, half side of the flat square at each tile's centre
 
     @property
     def size_xy(self) -> tuple[float, float]:
@@ -45,121 +46,65 @@ class Terrain:
         return self.origin + 0.5 * np.array([sx, sy])
 
 
-# ---------------------------------------------------------------------------------------------
-# sub-terrains, in legged_gym's (isaacgym terrain_utils) [x, y] pixel order, heights in metres
-def _pyramid_slope(h: np.ndarray, slope: float, platform: float, hs: float) -> None:
-    nx, ny = h.shape
+def flat_half_width(tile: np.ndarray, horizontal_scale: float) -> float:
+    """m, half side of the largest square around the tile's centre vertex at the centre's height."""
+    nx, ny = tile.shape
     cx, cy = nx // 2, ny // 2
-    xx = (cx - np.abs(cx - np.arange(nx))) / cx
-    yy = (cy - np.abs(cy - np.arange(ny))) / cy
-    h += slope * (nx * hs / 2) * xx[:, None] * yy[None, :]
-    p = int(platform / hs / 2)
-    corner = h[cx - p, cy - p]
-    np.clip(h, min(corner, 0.0), max(corner, 0.0), out=h)
-
-
-def _uniform_noise(h: np.ndarray, rng: np.random.Generator, lo: float, hi: float, step: float,
-                   downsampled: float, hs: float) -> np.ndarray:
-    """Random heights on a coarse grid, bilinearly upsampled (terrain_utils.random_uniform_terrain)."""
-    nx, ny = h.shape
-    levels = np.arange(lo, hi + step / 2, step)
-    mx, my = int(nx * hs / downsampled), int(ny * hs / downsampled)
-    coarse = rng.choice(levels, (mx, my))
-    fx = np.linspace(0, mx - 1, nx)
-    fy = np.linspace(0, my - 1, ny)
-    x0, y0 = np.minimum(fx.astype(int), mx - 2), np.minimum(fy.astype(int), my - 2)
-    tx, ty = (fx - x0)[:, None], (fy - y0)[None, :]
-    c00, c10 = coarse[x0][:, y0], coarse[x0 + 1][:, y0]
-    c01, c11 = coarse[x0][:, y0 + 1], coarse[x0 + 1][:, y0 + 1]
-    up = (1 - tx) * (1 - ty) * c00 + tx * (1 - ty) * c10 + (1 - tx) * ty * c01 + tx * ty * c11
-    return np.round(up / step) * step
-
-
-def _pyramid_stairs(h: np.ndarray, step_width: float, step_height: float, platform: float, hs: float) -> None:
-    w, p = int(step_width / hs), int(platform / hs)
-    x0, x1, y0, y1 = 0, h.shape[0], 0, h.shape[1]
-    height = 0.0
-    while (x1 - x0) > p and (y1 - y0) > p:
-        x0, x1, y0, y1 = x0 + w, x1 - w, y0 + w, y1 - w
-        height += step_height
-        h[x0:x1, y0:y1] = height
-
-
-def _discrete_obstacles(h: np.ndarray, rng: np.random.Generator, max_height: float, min_size: float,
-                        max_size: float, num_rects: int, platform: float, hs: float) -> None:
-    nx, ny = h.shape
-    heights = [-max_height, -max_height / 2, max_height / 2, max_height]
-    sizes = range(int(min_size / hs), int(max_size / hs), 4)
-    for _ in range(num_rects):
-        w, d = rng.choice(sizes), rng.choice(sizes)
-        i, j = rng.choice(range(0, nx - w, 4)), rng.choice(range(0, ny - d, 4))
-        h[i:i + w, j:j + d] = rng.choice(heights)
-    p = int(platform / hs)
-    h[(nx - p) // 2:(nx + p) // 2, (ny - p) // 2:(ny + p) // 2] = 0.0
-
-
-def _make_tile(kind: str, difficulty: float, cfg, rng: np.random.Generator) -> np.ndarray:
-    hs, platform = cfg.horizontal_scale, cfg.platform_size
-    nx, ny = int(cfg.terrain_length / hs), int(cfg.terrain_width / hs)
-    h = np.zeros((nx, ny))
-    slope = 0.4 * difficulty
-    step_height = 0.05 + 0.18 * difficulty
-    if kind == "smooth_slope":
-        # legged_gym makes half of the slope columns pits (negative slope): the robot walks up from them.
-        _pyramid_slope(h, slope, platform, hs)
-    elif kind == "rough_slope":
-        _pyramid_slope(h, slope, platform, hs)
-        noise = _uniform_noise(h, rng, -0.05, 0.05, 0.005, 0.2, hs)
-        p = int(platform / hs)  # keep the spawn platform flat
-        noise[(nx - p) // 2:(nx + p) // 2, (ny - p) // 2:(ny + p) // 2] = 0.0
-        h += noise
-    elif kind == "stairs_up":  # a pit of stairs: walking out of the centre climbs
-        _pyramid_stairs(h, 0.31, -step_height, platform, hs)
-    elif kind == "stairs_down":
-        _pyramid_stairs(h, 0.31, step_height, platform, hs)
-    elif kind == "discrete_obstacles":
-        _discrete_obstacles(h, rng, 0.05 + 0.2 * difficulty, 1.0, 2.0, 20, platform, hs)
-    elif kind == "pit_slope":
-        _pyramid_slope(h, -slope, platform, hs)
-    else:
-        raise ValueError(f"unknown terrain type {kind!r}")
-    return h
-
-
-def _tile_kind(choice: float, proportions: np.ndarray) -> str:
-    for k, bound in enumerate(proportions):
-        if choice < bound:
-            if k == 0 and choice < bound / 2:
-                return "pit_slope"  # legged_gym: slope *= -1 for the first half of the smooth slopes
-            return TERRAIN_TYPES[k]
-    return TERRAIN_TYPES[-1]
+    k = 0
+    while cx - k > 0 and cy - k > 0 and cx + k + 1 < nx and cy + k + 1 < ny:
+        square = tile[cx - k - 1:cx + k + 2, cy - k - 1:cy + k + 2]
+        if np.abs(square - tile[cx, cy]).max() > 1e-9:
+            break
+        k += 1
+    return k * horizontal_scale
 
 
 def generate_terrain(cfg) -> Terrain:
-    """Build the curriculum terrain of ``cfg`` (a config's ``terrain`` section). Seeded by ``cfg.seed``."""
+    """Build the curriculum terrain of ``cfg`` (a config's ``terrain`` section). Seeded by ``cfg.seed``.
+    A ``spawn_xy_range`` that would put robots off a tile's flat platform is a ConfigError."""
     rng = np.random.default_rng(cfg.seed)
     hs = cfg.horizontal_scale
     lpx, wpx, border = int(cfg.terrain_length / hs), int(cfg.terrain_width / hs), int(cfg.border_size / hs)
-    proportions = np.cumsum(np.asarray(cfg.terrain_proportions, dtype=float))
+    shares = terrain_shares(cfg.terrain_proportions)
+    names, bounds = list(shares), np.cumsum(list(shares.values()))
     hxy = np.zeros((cfg.num_rows * lpx + 2 * border, cfg.num_cols * wpx + 2 * border))
     origins = np.zeros((cfg.num_rows, cfg.num_cols, 3))
+    flat = np.zeros((cfg.num_rows, cfg.num_cols))
     kinds = []
     for j in range(cfg.num_cols):
-        kind = _tile_kind(j / cfg.num_cols + 0.001, proportions)
+        # legged_gym's column choice: the first type whose cumulative share exceeds j / num_cols + 0.001
+        kind = names[min(int(np.searchsorted(bounds, j / cfg.num_cols + 0.001, side="right")), len(names) - 1)]
         kinds.append(kind)
         for i in range(cfg.num_rows):
-            tile = _make_tile(kind, i / cfg.num_rows, cfg, rng)
+            tile = TERRAIN_TYPES[kind](Tile(lpx, wpx, hs, cfg.platform_size, rng), i / cfg.num_rows)
+            if tile.shape != (lpx, wpx):
+                raise ValueError(f"terrain type {kind!r} returned heights of shape {tile.shape}, not ({lpx}, {wpx})")
             x0, y0 = border + i * lpx, border + j * wpx
             hxy[x0:x0 + lpx, y0:y0 + wpx] = tile
             # Spawn height: the highest point of the central 2 x 2 m (legged_gym).
             a, b = int((cfg.terrain_length / 2 - 1) / hs), int((cfg.terrain_length / 2 + 1) / hs)
             c, d = int((cfg.terrain_width / 2 - 1) / hs), int((cfg.terrain_width / 2 + 1) / hs)
             origins[i, j] = ((i + 0.5) * cfg.terrain_length, (j + 0.5) * cfg.terrain_width, tile[a:b, c:d].max())
-    return Terrain(
+            flat[i, j] = flat_half_width(tile, hs)
+    terrain = Terrain(
         heights=np.ascontiguousarray(hxy.T), horizontal_scale=hs,
         origin=np.array([-cfg.border_size, -cfg.border_size], dtype=float), env_origins=origins,
-        tile_types=kinds, tile_difficulty=np.arange(cfg.num_rows) / cfg.num_rows,
+        tile_types=kinds, tile_difficulty=np.arange(cfg.num_rows) / cfg.num_rows, flat_half_width=flat,
     )
+    _check_spawn_range(cfg, terrain)
+    return terrain
+
+
+def _check_spawn_range(cfg, terrain: Terrain) -> None:
+    """Resets put the root within spawn_xy_range of a tile's centre (in x and y): that must be flat ground."""
+    i, j = np.unravel_index(np.argmin(terrain.flat_half_width), terrain.flat_half_width.shape)
+    flat = float(terrain.flat_half_width[i, j])
+    if cfg.spawn_xy_range > flat + 1e-9:
+        raise ConfigError(
+            f"terrain.spawn_xy_range={cfg.spawn_xy_range!r} would spawn robots off the flat platform of the "
+            f"{terrain.tile_types[j]} tiles (level {i}: flat within {flat:g} m of the centre with "
+            f"terrain.platform_size={cfg.platform_size!r}): set spawn_xy_range to at most {flat:g}, or a larger "
+            "platform_size")
 
 
 class HeightLookup:

@@ -56,8 +56,14 @@ POSITIVE_INTS = Allowed("a list of integers >= 1",
                         lambda v: isinstance(v, (list, tuple)) and all(_is_int(n) and n >= 1 for n in v))
 
 
-def non_negative_vector(size: int) -> Allowed:
-    return Allowed(f"a list of {size} numbers >= 0", lambda v: _is_vector(v, size) and all(c >= 0 for c in v))
+def non_negative_shares(max_list: int) -> Allowed:
+    """A {name: share >= 0} dict, or a positional list of at most ``max_list`` shares >= 0; some share > 0."""
+    def test(v: Any) -> bool:
+        values = list(v.values()) if isinstance(v, dict) else v
+        return (isinstance(values, (list, tuple)) and (isinstance(v, dict) or len(values) <= max_list)
+                and all(_is_number(c) and c >= 0 for c in values) and any(c > 0 for c in values))
+
+    return Allowed(f"a {{name: share >= 0}} dict, or a list of at most {max_list} shares >= 0, with a share > 0", test)
 
 
 def one_of(*values: Any) -> Allowed:

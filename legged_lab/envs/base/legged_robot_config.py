@@ -19,7 +19,7 @@ from legged_lab.utils.validation import (
     SHARE,
     VECTOR3,
     check_values,
-    non_negative_vector,
+    non_negative_shares,
     one_of,
     optional,
 )
@@ -61,10 +61,19 @@ class LeggedRobotCfg(BaseConfig):
         terrain_width = 8.0  # heightfield: m, one tile along y (tile columns are terrain types)
         num_rows = 10  # heightfield: difficulty levels
         num_cols = 20  # heightfield: terrain columns
-        # heightfield: shares of the columns: smooth slope, rough slope, stairs up, stairs down, discrete obstacles
-        terrain_proportions = [0.1, 0.1, 0.35, 0.25, 0.2]
-        platform_size = 3.0  # heightfield: m, side of the flat square at every tile centre where robots spawn
-        spawn_xy_range = 1.0  # heightfield: m; resets put the root at the tile origin + U(-range, range) in x and y
+        # heightfield: terrain type -> share of the tile columns, the columns in this order. Types: pit_slope,
+        # smooth_slope, rough_slope, stairs_up, stairs_down, discrete_obstacles, stepping_stones, gaps, pits and any
+        # registered with legged_lab.terrains.terrain_type. legged_gym's positional list works too: [smooth slope (half of it
+        # pit_slope), rough slope, stairs up, stairs down, discrete obstacles, stepping stones, gaps, pits], the share
+        # left up to 1 going to pits
+        terrain_proportions = {"pit_slope": 0.05, "smooth_slope": 0.05, "rough_slope": 0.1, "stairs_up": 0.35,
+                               "stairs_down": 0.25, "discrete_obstacles": 0.2}
+        # heightfield: m, side of the flat square at every tile centre where robots spawn; as in legged_gym,
+        # stepping_stones and pits keep 1 m more, and gaps surround a central square of the tile's side less this
+        platform_size = 3.0
+        # heightfield: m; resets put the root at the tile origin + U(-range, range) in x and y, which must stay on
+        # every tile's flat platform (checked when the terrain is built)
+        spawn_xy_range = 1.0
         # m, x of the height-scan points (base frame, rotated by yaw only; legged_gym's 17 x 11 grid)
         measured_points_x = [-0.8, -0.7, -0.6, -0.5, -0.4, -0.3, -0.2, -0.1, 0.0,
                              0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8]
@@ -284,7 +293,7 @@ ENV_RULES = (
     ("terrain.terrain_width", POSITIVE),
     ("terrain.num_rows", POSITIVE_INT),
     ("terrain.num_cols", POSITIVE_INT),
-    ("terrain.terrain_proportions", non_negative_vector(5)),
+    ("terrain.terrain_proportions", non_negative_shares(8)),  # a dict, or legged_gym's list of its 8 types
     ("terrain.platform_size", NON_NEGATIVE),
     ("terrain.spawn_xy_range", NON_NEGATIVE),
     ("commands.num_commands", one_of(0, 3, 4)),  # the observation takes 3 columns, the heading is the 4th
