@@ -63,9 +63,9 @@ class LeggedRobotCfg(BaseConfig):
         num_cols = 20  # heightfield: terrain columns
         # heightfield: terrain type -> share of the tile columns, the columns in this order. Types: pit_slope,
         # smooth_slope, rough_slope, stairs_up, stairs_down, discrete_obstacles, stepping_stones, gaps, pits and any
-        # registered with legged_lab.terrains.terrain_type. legged_gym's positional list works too: [smooth slope (half of it
-        # pit_slope), rough slope, stairs up, stairs down, discrete obstacles, stepping stones, gaps, pits], the share
-        # left up to 1 going to pits
+        # registered with legged_lab.terrains.terrain_type. legged_gym's positional list works too: [smooth slope
+        # (half of it pit_slope), rough slope, stairs up, stairs down, discrete obstacles, stepping stones, gaps, pits],
+        # the share left up to 1 going to pits
         terrain_proportions = {"pit_slope": 0.05, "smooth_slope": 0.05, "rough_slope": 0.1, "stairs_up": 0.35,
                                "stairs_down": 0.25, "discrete_obstacles": 0.2}
         # heightfield: m, side of the flat square at every tile centre where robots spawn; as in legged_gym,
