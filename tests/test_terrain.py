@@ -3,8 +3,11 @@ anymal_rough env."""
 
 from __future__ import annotations
 
+import importlib.util
+from pathlib import Path
 from types import SimpleNamespace
 
+import matplotlib.image as plt_image
 import mujoco
 import numpy as np
 import pytest
@@ -17,6 +20,8 @@ from legged_lab.tasks import registry
 from legged_lab.terrains import TERRAIN_TYPES, HeightLookup, Terrain, Tile, generate_terrain, terrain_type
 from legged_lab.terrains.terrain_types import terrain_shares
 from legged_lab.utils.config import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def rough_cfg(num_envs: int = 4):
@@ -326,3 +331,20 @@ def test_stones_gaps_and_pits_step_and_train():
     runner, _, _ = registry.make_alg_runner(env, "anymal_rough", None, train_cfg=train_cfg, write_logs=False)
     runner.learn(1)
     assert all(torch.isfinite(p).all() for p in runner.alg.actor.parameters())
+
+
+def test_terrain_image_script(tmp_path, capsys):
+    spec = importlib.util.spec_from_file_location("terrain_image", ROOT / "scripts" / "terrain_image.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    out = tmp_path / "terrain.png"
+    script.main(["--task=anymal_rough", "-o", str(out), "--set", "terrain.num_rows=3", "--set", "terrain.num_cols=2",
+                 "--set", 'terrain.terrain_proportions={"gaps": 1, "pits": 1}'])
+    assert f"wrote {out}" in capsys.readouterr().out
+    image = plt_image.imread(out)
+    assert image.ndim == 3 and image.shape[0] > 300 and image.shape[1] > 300
+    with pytest.raises(SystemExit) as exc:
+        script.main(["--task=anymal_flat", "-o", str(tmp_path / "flat.png")])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "terrain.mesh_type='plane'" in err

@@ -81,3 +81,47 @@ def plot_training(runs: dict[str, dict], tags: list[str], path: str | Path, titl
     if title:
         fig.suptitle(title)
     return save_figure(fig, path)
+
+
+# Ground this far below 0 is drawn black (the holes between stepping stones, gaps), so that the colours resolve
+# the walkable heights.
+HOLE_DEPTH = 2.0  # m
+
+
+def plot_terrain(terrain, path: str | Path, title: str = "") -> Path:
+    """Top view of a curriculum terrain's height grid (legged_lab.terrains.Terrain), coloured by height, each
+    tile labelled by its type and level."""
+    plt = pyplot()
+    from matplotlib import patheffects
+
+    heights = terrain.heights  # rows along y, columns along x
+    rows, cols = terrain.env_origins.shape[:2]
+    length, width = 2 * terrain.env_origins[0, 0, :2]  # tile sides: origins sit at the tile centres
+    (x0, y0), (sx, sy) = terrain.origin, terrain.size_xy
+    walkable = heights[heights > -HOLE_DEPTH]
+    cmap = plt.get_cmap("terrain").with_extremes(under="black")
+    fig_height = 1.0 * cols * width / length + 1.2
+    fig, ax = plt.subplots(figsize=(1.15 * rows + 2.4, fig_height))
+    image = ax.imshow(heights, origin="lower", extent=(x0, x0 + sx, y0, y0 + sy), cmap=cmap,
+                      vmin=walkable.min(), vmax=max(walkable.max(), walkable.min() + 1e-3), interpolation="nearest")
+    outline = [patheffects.withStroke(linewidth=2.0, foreground="white")]
+    for i in range(rows):
+        for j in range(cols):
+            x, y = terrain.env_origins[i, j, :2]
+            label = f"{terrain.tile_types[j].replace('_', chr(10))}\nlevel {i}"
+            ax.text(x, y, label, ha="center", va="center", fontsize=6.5, linespacing=1.1, path_effects=outline)
+    ax.set_xticks(np.arange(rows + 1) * length)
+    ax.set_yticks(np.arange(cols + 1) * width)
+    ax.tick_params(labelsize=7)
+    ax.grid(color="black", alpha=0.35, linewidth=0.6)
+    ax.set_xlim(-length / 4, rows * length + length / 4)
+    ax.set_ylim(-width / 4, cols * width + width / 4)
+    ax.set_xlabel("x (m): difficulty levels")
+    ax.set_ylabel("y (m): terrain types")
+    holes = bool((heights <= -HOLE_DEPTH).any())
+    bar = fig.colorbar(image, ax=ax, extend="min" if holes else "neither", pad=0.02,
+                       shrink=min(0.9, 10.0 / fig_height))
+    bar.set_label(f"height (m); black: holes deeper than {HOLE_DEPTH:g} m" if holes else "height (m)")
+    if title:
+        ax.set_title(title)
+    return save_figure(fig, path)
