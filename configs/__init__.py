@@ -1,3 +1,3 @@
 """Built-in tasks: one module per robot family, each with its config subclasses and register() calls."""
 
-from legged_lab.configs import anymal_c, cubebot  # noqa: F401
+from legged_lab.configs import a1, anymal_b, anymal_c, cassie, cubebot  # noqa: F401

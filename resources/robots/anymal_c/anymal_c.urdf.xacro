@@ -96,15 +96,8 @@
   <material name="light_grey"><color rgba="0.65 0.65 0.68 1"/></material>
   <material name="black"><color rgba="0.08 0.08 0.08 1"/></material>
 
-  <!-- Inertial block mirrored by (sx, sy): x -> sx*x, y -> sy*y. -->
-  <xacro:macro name="mirrored_inertial" params="sx sy mass com inertia">
-    <inertial>
-      <origin rpy="0 0 0" xyz="${sx*com[0]} ${sy*com[1]} ${com[2]}"/>
-      <mass value="${mass}"/>
-      <inertia ixx="${inertia[0]}" ixy="${sx*sy*inertia[1]}" ixz="${sx*inertia[2]}"
-               iyy="${inertia[3]}" iyz="${sy*inertia[4]}" izz="${inertia[5]}"/>
-    </inertial>
-  </xacro:macro>
+  <!-- mirrored_inertial: one leg's mass properties mirrored by (sx, sy) -->
+  <xacro:include filename="../common/inertial.xacro"/>
 
   <!-- ================================== base ================================== -->
   <link name="base">
