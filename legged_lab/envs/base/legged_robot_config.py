@@ -119,6 +119,12 @@ class LeggedRobotCfg(BaseConfig):
         joint_friction = 0.0  # N m, dry friction (MuJoCo frictionloss) of every joint
         # a URDF joint without a range (revolute, prismatic), effort or velocity limit: "warn" and load it, or "error"
         unlimited_joints = "warn"
+        # package name -> folder of the package://name/... mesh paths (relative: to the config's Python file); a
+        # package not listed is looked for, as ROS does, at and above the robot file's folder
+        package_dirs = {}
+        # collision meshes: "convex_hull" (each collides as its convex hull) or "primitives" (each replaced by the
+        # box of its bounds, which collides faster); visual meshes never collide
+        collision_meshes = "convex_hull"
 
     class domain_rand:
         randomize_friction = True  # draw one friction coefficient per world at start-up
