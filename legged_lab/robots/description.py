@@ -71,22 +71,27 @@ def resolve_path(path: str) -> Path:
     return Path(os.path.expanduser(text))
 
 
-def asset_path(asset_cfg) -> Path:
-    """The robot file of an asset config: ``asset.file`` expanded (resolve_path). A relative path is relative to
-    the Python file that defines the config class setting it, so that a robot file next to its config module is
-    found from any working directory; a value set on the config itself (--set) is relative to the working
-    directory, as a path on the command line is."""
-    if not asset_cfg.file:
-        raise RobotDescriptionError("asset.file is not set: give the robot's .urdf or .urdf.xacro file")
-    path = resolve_path(asset_cfg.file)
+def config_file_path(section, field: str) -> Path:
+    """The file a path-valued config field names, expanded (resolve_path). A relative path is relative to the
+    Python file that defines the config class setting it, so that a file next to its config module is found from
+    any working directory; a value set on the config itself (--set) is relative to the working directory, as a
+    path on the command line is."""
+    path = resolve_path(getattr(section, field))
     if path.is_absolute():
         return path
-    if "file" not in vars(asset_cfg):
-        setter = next(cls for cls in type(asset_cfg).__mro__ if "file" in vars(cls))
+    if field not in vars(section):
+        setter = next(cls for cls in type(section).__mro__ if field in vars(cls))
         module_file = getattr(sys.modules.get(setter.__module__), "__file__", None)
         if module_file:  # (a class typed into an interactive session has none)
             return Path(module_file).resolve().parent / path
     return Path.cwd() / path
+
+
+def asset_path(asset_cfg) -> Path:
+    """The robot file of an asset config: ``asset.file`` (config_file_path)."""
+    if not asset_cfg.file:
+        raise RobotDescriptionError("asset.file is not set: give the robot's .urdf or .urdf.xacro file")
+    return config_file_path(asset_cfg, "file")
 
 
 def expand_to_urdf(path: Path, xacro_args: dict | None = None) -> str:

@@ -101,6 +101,21 @@ class LeggedRobotCfg(BaseConfig):
         damping = {}  # joint-name substring -> Kd: N m s/rad (P) or N m s^2/rad (V, on the velocity change)
         action_scale = 0.5  # target = action_scale * action (+ default angle for P): rad, rad/s or N m
         decimation = 4  # physics steps per policy step (policy dt = decimation * sim.dt)
+        # "mlp" and "lstm" actuators: their TorchScript network (scripts/train_actuator_net.py); {LEGGED_LAB_ROOT}
+        # expands to the folder of resources/, a relative path is relative to the config file that sets it
+        actuator_network = ""
+        actuator_history = 3  # "mlp": physics steps of position error and velocity the network reads (2x inputs)
+
+        # "motor_model": a simulated drive (position PD with stiffness/damping, then these effects), standing in for
+        # a real robot's actuators when recording logs (scripts/record_actuator_log.py); ANYdrive-like defaults
+        class motor_model:
+            latency = 1  # physics steps between a target and the drive acting on it
+            bandwidth = 40.0  # Hz, cut-off of the first-order lag between the PD torque and the output torque
+            # rad/s at which the drive's torque in the direction of motion falls (linearly) from the joint's effort
+            # limit to 0 (braking torque stays available)
+            no_load_speed = 15.0
+            coulomb_friction = 0.5  # N m of dry friction against the joint's motion
+            viscous_friction = 0.1  # N m s/rad of friction per joint speed
 
     class asset:
         # robot .urdf or .urdf.xacro; {LEGGED_LAB_ROBOTS} expands to resources/robots; a relative path is relative to
@@ -304,6 +319,12 @@ ENV_RULES = (
     ("init_state.joint_vel_range", RANGE),
     ("init_state.base_vel_range", RANGE),
     ("control.decimation", POSITIVE_INT),
+    ("control.actuator_history", POSITIVE_INT),
+    ("control.motor_model.latency", NON_NEGATIVE_INT),
+    ("control.motor_model.bandwidth", POSITIVE),
+    ("control.motor_model.no_load_speed", POSITIVE),
+    ("control.motor_model.coulomb_friction", NON_NEGATIVE),
+    ("control.motor_model.viscous_friction", NON_NEGATIVE),
     ("asset.armature", NON_NEGATIVE),
     ("asset.joint_damping", NON_NEGATIVE),
     ("asset.joint_friction", NON_NEGATIVE),
