@@ -15,7 +15,7 @@ import pytest
 import torch
 
 from legged_lab.actuators import JointDrive, make_actuator
-from legged_lab.actuators.fitting import ActuatorLSTM, ActuatorMLP, fit_lstm, fit_mlp, predict_lstm, save_network
+from legged_lab.actuators.fitting import ActuatorLSTM, ActuatorMLP, fit_lstm, fit_mlp, save_network
 from legged_lab.actuators.learned import METADATA_FILE
 from legged_lab.actuators.log import ActuatorLog, ActuatorLogError
 from legged_lab.actuators.motor_model import COULOMB_SPEED
@@ -377,27 +377,26 @@ def test_mlp_fit_recovers_the_motor_models_torques_on_held_out_rows(tmp_path, lo
     torque_rms = float(np.sqrt(np.mean(log.tau[fit.split:] ** 2)))
     assert len(lines) == 10 and "validation" in lines[-1]
     assert fit.validation_rms < 0.1 * torque_rms, (fit.validation_rms, torque_rms)
-    # the saved network is what the actuator runs: the same torques on the log's first rows, row by row
-    cfg = control_cfg(actuator_network=str(save_network(fit, log, tmp_path / "mlp.pt")))
-    act = make_actuator("mlp", drive(log.target.shape[1], limit=1e9), 1, CPU, cfg)
+    assert_actuator_replays_the_fit(fit, log, tmp_path / "mlp.pt")
+
+
+def assert_actuator_replays_the_fit(fit, log, path):
+    """The saved network is what the actuator runs: row by row, reset where the log's series restart, it gives
+    the torques the fit predicted (rows 0..1530 cross the restart at 1500)."""
+    cfg = control_cfg(actuator_network=str(save_network(fit, log, path)), actuator_history=fit.history)
+    act = make_actuator(fit.kind, drive(log.target.shape[1], limit=1e9), 1, CPU, cfg)
     sim = stand_in(1, log.target.shape[1])
-    for t in range(50):
+    for t in range(1530):
+        if t and log.episode_start[t].any():
+            act.reset(torch.ones(1, dtype=torch.bool))
         act.target[:] = torch.from_numpy(log.target[t])
         set_state(sim, log.q[t][None], log.qd[t][None])
         act.apply(sim)
-        np.testing.assert_allclose(sim.ctrl[0].numpy(), fit.predicted[t], rtol=1e-4, atol=1e-4)
+        np.testing.assert_allclose(sim.ctrl[0].numpy(), fit.predicted[t], rtol=1e-4, atol=1e-4, err_msg=f"row {t}")
 
 
 def test_lstm_fit_recovers_the_motor_models_torques_and_runs_as_the_actuator(tmp_path, log, one_thread):
     fit = fit_lstm(log, epochs=25, batch_size=32, report=lambda line: None)
     torque_rms = float(np.sqrt(np.mean(log.tau[fit.split:] ** 2)))
     assert fit.validation_rms < 0.15 * torque_rms, (fit.validation_rms, torque_rms)
-    cfg = control_cfg(actuator_network=str(save_network(fit, log, tmp_path / "lstm.pt")))
-    act = make_actuator("lstm", drive(log.target.shape[1], limit=1e9), 1, CPU, cfg)
-    sim = stand_in(1, log.target.shape[1])
-    for t in range(50):
-        act.target[:] = torch.from_numpy(log.target[t])
-        set_state(sim, log.q[t][None], log.qd[t][None])
-        act.apply(sim)
-        np.testing.assert_allclose(sim.ctrl[0].numpy(), fit.predicted[t], rtol=1e-4, atol=1e-4)
-    np.testing.assert_allclose(predict_lstm(fit.net, log)[:50], fit.predicted[:50])
+    assert_actuator_replays_the_fit(fit, log, tmp_path / "lstm.pt")
