@@ -19,6 +19,7 @@ from legged_lab.actuators.fitting import ActuatorLSTM, ActuatorMLP, fit_lstm, fi
 from legged_lab.actuators.learned import METADATA_FILE
 from legged_lab.actuators.log import ActuatorLog, ActuatorLogError
 from legged_lab.actuators.motor_model import COULOMB_SPEED
+from legged_lab.actuators.recording import ActuatorRecorder
 from legged_lab.envs.base.legged_robot_config import LeggedRobotCfg
 from legged_lab.utils.config import ConfigError
 
@@ -85,6 +86,25 @@ def test_torch_pd_torque_law_passes_the_target():
     act.target[:] = torch.tensor([[3.0, -9.0]])
     act.apply(sim)
     torch.testing.assert_close(sim.ctrl, torch.tensor([[3.0, -5.0]]))
+
+
+def test_torch_pd_gives_the_warp_kernels_trajectories(make_anymal):
+    """Same env, same actions: control.actuator "pd" (the warp kernel) and "pd_torch" step alike."""
+    actions = 0.8 * torch.randn(50, 2, 12, generator=torch.Generator().manual_seed(1))
+    trajectories = {}
+    for name in ("pd", "pd_torch"):
+        env = make_anymal(2, control__actuator=name)
+        assert type(env.actuator).__name__ == {"pd": "PDActuator", "pd_torch": "TorchPD"}[name]
+        qpos, torques = [], []
+        for step_actions in actions:
+            env.step(step_actions)
+            qpos.append(env.sim.qpos.clone())
+            torques.append(env.torques.clone())
+        trajectories[name] = torch.stack(qpos), torch.stack(torques)
+    (q_pd, tau_pd), (q_torch, tau_torch) = trajectories["pd"], trajectories["pd_torch"]
+    assert (q_pd[-1] - q_pd[0]).abs().max() > 0.05  # the robots moved
+    torch.testing.assert_close(q_torch, q_pd, atol=1e-4, rtol=0)
+    torch.testing.assert_close(tau_torch, tau_pd, atol=1e-2, rtol=0)
 
 
 # --- motor model -----------------------------------------------------------------------------------------------------
@@ -308,6 +328,29 @@ def test_torch_actuators_replay_in_a_cuda_graph_as_they_run_eagerly(tmp_path, ki
         graph.replay()
     torch.testing.assert_close(sims[1].ctrl, sims[0].ctrl)
     torch.testing.assert_close(sims[1].qpos, sims[0].qpos)
+
+
+def test_the_recorder_logs_every_substep_of_the_envs_actuator_and_marks_resets(make_anymal):
+    env = make_anymal(2, control__actuator="motor_model", control__decimation=2)
+    recorder = env.actuator = ActuatorRecorder(env.actuator, rows=9)
+    seen = []
+    for step in range(5):
+        q_before = env.dof_pos.clone()
+        env.step(torch.full((2, 12), 0.3 * step))
+        seen.append((q_before, env.actuator.target.clone(), env.torques.clone()))
+        if step == 2:
+            env.reset_idx(torch.tensor([False, True]))
+    log = recorder.log()
+    assert log.num_steps == 9 and log.dt == env.cfg.sim.dt and log.target.shape == (9, 24)  # the 10th row is dropped
+    assert log.joint_names[:2] == ["world0/LF_HAA", "world0/LF_HFE"] and log.joint_names[12] == "world1/LF_HAA"
+    for step, (q_before, target, torques) in enumerate(seen[:4]):
+        first, second = 2 * step, 2 * step + 1  # the two substeps of the step
+        np.testing.assert_allclose(log.q[first], q_before.reshape(-1).numpy(), atol=1e-6)
+        np.testing.assert_allclose(log.target[second], target.reshape(-1).numpy(), atol=1e-6)
+        np.testing.assert_allclose(log.tau[second], torques.reshape(-1).numpy(), atol=1e-5)
+    starts = log.episode_start
+    assert starts[6, 12:].all() and not starts[6, :12].any()  # world 1 reset after step 2 (rows 4, 5)
+    assert not starts[1:6].any() and not starts[7:].any()
 
 
 # --- logs and fitting ------------------------------------------------------------------------------------------------
