@@ -120,3 +120,36 @@ class AnymalCRoughCfgPPO(LeggedRobotCfgPPO):
 
 
 register("anymal_rough", LeggedRobot, AnymalCRoughCfg, AnymalCRoughCfgPPO, aliases=("anymal_c_rough",))
+
+
+class AnymalCFlatActuatorNetCfg(AnymalCFlatCfg):
+    """anymal_flat with legged_gym's ANYmal C idea: the drives are a network fitted to a drive's log, not a PD law
+    (the MLP docs/actuator_networks.md fits to control.motor_model's log)."""
+
+    class control(AnymalCFlatCfg.control):
+        actuator = "mlp"  # walk-these-ways' actuator network
+        # fitted to the motor model's log (docs/actuator_networks.md has the commands)
+        actuator_network = "{LEGGED_LAB_ROOT}/resources/actuators/anymal_c_mlp.pt"
+        actuator_history = 3  # the history the network was fitted with
+
+
+class AnymalCFlatActuatorNetCfgPPO(AnymalCFlatCfgPPO):
+    class runner(AnymalCFlatCfgPPO.runner):
+        experiment_name = "flat_anymal_c_actuator_net"  # its own log folder
+
+
+register("anymal_flat_actuator_net", LeggedRobot, AnymalCFlatActuatorNetCfg, AnymalCFlatActuatorNetCfgPPO)
+
+
+class AnymalCRoughActuatorNetCfg(AnymalCRoughCfg):
+    """anymal_rough with the fitted actuator network of anymal_flat_actuator_net."""
+
+    control = AnymalCFlatActuatorNetCfg.control
+
+
+class AnymalCRoughActuatorNetCfgPPO(AnymalCRoughCfgPPO):
+    class runner(AnymalCRoughCfgPPO.runner):
+        experiment_name = "rough_anymal_c_actuator_net"  # its own log folder
+
+
+register("anymal_rough_actuator_net", LeggedRobot, AnymalCRoughActuatorNetCfg, AnymalCRoughActuatorNetCfgPPO)

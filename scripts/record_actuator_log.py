@@ -23,6 +23,8 @@ import torch
 
 from legged_lab.actuators import ACTUATORS
 from legged_lab.actuators.excitation import excitation
+from legged_lab.actuators.figures import plot_joint_positions
+from legged_lab.actuators.fitting import rms
 from legged_lab.actuators.log import ActuatorLog
 from legged_lab.actuators.recording import ActuatorRecorder
 from legged_lab.tasks import registry
@@ -52,17 +54,20 @@ def build_env(args):
     return env, None
 
 
-def compare(log: ActuatorLog, path: str) -> None:
-    """Print the RMS difference of joint positions and torques between ``log`` and the log at ``path``."""
+def compare(log: ActuatorLog, out: Path, path: str, label: str) -> None:
+    """Print the RMS difference of joint positions and torques between ``log`` and the log at ``path``, and plot
+    the first world's first joints of both (``out`` with _compare.png)."""
     other = ActuatorLog.load(path)
     if other.q.shape != log.q.shape:
         fail(f"--compare {path}: {other.q.shape[0]} rows x {other.q.shape[1]} columns, this recording "
              f"{log.q.shape[0]} x {log.q.shape[1]}: record both with the same --task, --num_envs and --seconds")
-    q_rms = float(np.sqrt(np.mean((log.q - other.q) ** 2)))
-    tau_rms = float(np.sqrt(np.mean((log.tau - other.tau) ** 2)))
-    excursion = float(np.sqrt(np.mean((other.q - other.q.mean(axis=0)) ** 2)))
-    print(f"compared with {path}: joint positions differ by {q_rms:.4f} rad RMS (their own RMS excursion "
-          f"{excursion:.4f} rad), torques by {tau_rms:.3f} N m RMS")
+    second = min(log.num_steps, int(round(1.0 / log.dt)))
+    print(f"compared with {path}: joint positions differ by {rms(log.q[:second] - other.q[:second]):.4f} rad RMS in "
+          f"the first second, {rms(log.q - other.q):.4f} rad over the whole recording (its joints' RMS excursion "
+          f"about their mean: {rms(other.q - other.q.mean(axis=0)):.4f} rad); torques by "
+          f"{rms(log.tau[:second] - other.tau[:second]):.3f} and {rms(log.tau - other.tau):.3f} N m RMS")
+    figure = plot_joint_positions({Path(path).stem: other, label: log}, out.with_name(f"{out.stem}_compare.png"))
+    print(f"plot: {figure}")
 
 
 def record(args) -> None:
@@ -89,7 +94,7 @@ def record(args) -> None:
     print(f"wrote {out}: {log.num_steps} rows x {len(log.joint_names)} columns, torque RMS "
           f"{np.sqrt(np.mean(log.tau ** 2)):.2f} N m, {restarts} rows where a world restarted")
     if args.compare:
-        compare(log, args.compare)
+        compare(log, out, args.compare, f"{out.stem} ({args.actuator})")
 
 
 def main(argv=None) -> None:

@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from legged_lab.actuators.fitting import fit_lstm, fit_mlp, plot_fit, save_network
+from legged_lab.actuators.figures import plot_fit
+from legged_lab.actuators.fitting import fit_lstm, fit_mlp, save_network
 from legged_lab.actuators.log import ActuatorLog
 from legged_lab.utils.cli import fail, run_or_exit
 

@@ -20,6 +20,7 @@ from legged_lab.actuators.learned import METADATA_FILE
 from legged_lab.actuators.log import ActuatorLog, ActuatorLogError
 from legged_lab.actuators.motor_model import COULOMB_SPEED
 from legged_lab.actuators.recording import ActuatorRecorder
+from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.envs.base.legged_robot_config import LeggedRobotCfg
 from legged_lab.utils.config import ConfigError
 
@@ -353,6 +354,33 @@ def test_the_recorder_logs_every_substep_of_the_envs_actuator_and_marks_resets(m
     assert not starts[1:6].any() and not starts[7:].any()
 
 
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="CUDA graphs need a GPU")
+@pytest.mark.parametrize("kind", ["pd_torch", "motor_model", "mlp", "lstm"])
+def test_env_step_with_a_torch_actuator_is_one_cuda_graph_without_host_syncs(tmp_path, make_anymal_cfg, kind):
+    """The captured env step (with its resets) replays the actuator as the eager step runs it."""
+    torch.manual_seed(0)
+    network = {"mlp": ActuatorMLP(3), "lstm": ActuatorLSTM()}.get(kind)
+    path = save_script(network, tmp_path / "net.pt") if network else ""
+    actions = 0.5 * torch.sin(torch.arange(16 * 12, device="cuda", dtype=torch.float32).reshape(16, 12))
+    runs = {}
+    for capture in (False, True):
+        torch.manual_seed(0)
+        cfg = make_anymal_cfg(16, sim__capture_env_step=capture, control__actuator=kind,
+                              control__actuator_network=path, env__episode_length_s=0.2)  # resets every 10 steps
+        env = LeggedRobot(cfg, device="cuda")
+        env.step(actions)  # the warm-up step (eager) may sync; the captured ones must not
+        torch.cuda.set_sync_debug_mode("error")
+        try:
+            for _ in range(24):
+                env.step(actions)
+        finally:
+            torch.cuda.set_sync_debug_mode(0)
+        assert (env._step_stage.graph is not None) == capture
+        runs[capture] = env.sim.qpos.clone(), env.torques.clone()
+    torch.testing.assert_close(runs[True][0], runs[False][0], atol=1e-3, rtol=0)
+    torch.testing.assert_close(runs[True][1], runs[False][1], atol=1e-2, rtol=0)
+
+
 # --- logs and fitting ------------------------------------------------------------------------------------------------
 def pendulum_log(num_steps: int = 6000, columns: int = 8, seed: int = 0, cfg=None) -> ActuatorLog:
     """The motor model driving pendulums (inertia 0.05-0.2 kg m^2, gravity torque up to 10 N m) through random
@@ -443,3 +471,28 @@ def test_lstm_fit_recovers_the_motor_models_torques_and_runs_as_the_actuator(tmp
     torque_rms = float(np.sqrt(np.mean(log.tau[fit.split:] ** 2)))
     assert fit.validation_rms < 0.15 * torque_rms, (fit.validation_rms, torque_rms)
     assert_actuator_replays_the_fit(fit, log, tmp_path / "lstm.pt")
+
+
+def test_record_fit_and_compare_from_the_command_line(tmp_path, capsys, one_thread):
+    """The workflow of docs/actuator_networks.md, tiny: record the motor model, fit a network, record the network
+    with the same actions and compare."""
+    from legged_lab.scripts import record_actuator_log, train_actuator_net
+
+    small = ["--task=anymal_flat", "--device", "cpu", "--num_envs", "2", "--seconds", "0.4"]
+    record_actuator_log.main(small + ["--out", str(tmp_path / "motor.npz")])
+    assert "wrote" in capsys.readouterr().out
+    log = ActuatorLog.load(tmp_path / "motor.npz")
+    assert log.target.shape == (80, 24) and log.dt == 0.005
+    train_actuator_net.main(["--log", str(tmp_path / "motor.npz"), "--out", str(tmp_path / "net.pt"), "--epochs", "2"])
+    out = capsys.readouterr().out
+    assert "epoch 2/2: train" in out and "held-out rows" in out and (tmp_path / "net.png").is_file()
+    record_actuator_log.main(small + ["--actuator", "mlp", "--set", f"control.actuator_network={tmp_path / 'net.pt'}",
+                                      "--out", str(tmp_path / "mlp.npz"), "--compare", str(tmp_path / "motor.npz")])
+    out = capsys.readouterr().out
+    assert "'mlp' actuator" in out and "joint positions differ by" in out
+    assert (tmp_path / "mlp_compare.png").is_file()
+    with pytest.raises(SystemExit) as exit_:
+        record_actuator_log.main(small + ["--actuator", "mlp", "--set", "control.actuator_history=4", "--set",
+                                          f"control.actuator_network={tmp_path / 'net.pt'}", "--out",
+                                          str(tmp_path / "x.npz")])
+    assert exit_.value.code == 2 and "set control.actuator_history=3" in capsys.readouterr().err

@@ -21,7 +21,6 @@ from torch import nn
 
 from legged_lab.actuators.learned import METADATA_FILE
 from legged_lab.actuators.log import ActuatorLog, ActuatorLogError
-from legged_lab.utils.plots import pyplot, save_figure
 
 
 class ActuatorMLP(nn.Module):
@@ -100,7 +99,7 @@ class Fit:
                 "validation_rms": self.validation_rms}
 
 
-def _rms(a: np.ndarray) -> float:
+def rms(a: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(a, dtype=np.float64))))
 
 
@@ -146,8 +145,8 @@ def fit_mlp(log: ActuatorLog, history: int = 3, hidden_dims: tuple[int, ...] = (
         report(f"epoch {epoch + 1}/{epochs}: train {train_rms:.3f} N m, validation {val_rms:.3f} N m (RMS torque "
                "error)")
     predicted = predict_mlp(net, log, history)
-    return Fit(net.eval(), "mlp", history, predicted, split, _rms(predicted[:split] - log.tau[:split]),
-               _rms(predicted[split:] - log.tau[split:]))
+    return Fit(net.eval(), "mlp", history, predicted, split, rms(predicted[:split] - log.tau[:split]),
+               rms(predicted[split:] - log.tau[split:]))
 
 
 @torch.no_grad()
@@ -220,13 +219,13 @@ def fit_lstm(log: ActuatorLog, hidden: int = 8, layers: int = 2, sequence_length
         schedule.step()
         with torch.no_grad():
             net.eval()
-            train_rms, val_rms = (_rms((run(x) - y)[:, warmup:].numpy()) for x, y in
+            train_rms, val_rms = (rms((run(x) - y)[:, warmup:].numpy()) for x, y in
                                   ((x_train[:4096], y_train[:4096]), (x_val, y_val)))
         report(f"epoch {epoch + 1}/{epochs}: train {train_rms:.3f} N m, validation {val_rms:.3f} N m (RMS torque "
                f"error on {sequence_length}-step windows after {warmup} steps)")
     predicted = predict_lstm(net, log)
-    return Fit(net.eval(), "lstm", 1, predicted, split, _rms(predicted[:split] - log.tau[:split]),
-               _rms(predicted[split:] - log.tau[split:]))
+    return Fit(net.eval(), "lstm", 1, predicted, split, rms(predicted[:split] - log.tau[:split]),
+               rms(predicted[split:] - log.tau[split:]))
 
 
 @torch.no_grad()
@@ -254,35 +253,3 @@ def save_network(fit: Fit, log: ActuatorLog, path: str | Path) -> Path:
     scripted = torch.jit.script(fit.net.cpu().eval())
     torch.jit.save(scripted, str(path), _extra_files={METADATA_FILE: json.dumps(fit.metadata(log))})
     return path
-
-
-def plot_fit(log: ActuatorLog, fit: Fit, path: str | Path, seconds: float = 2.0, columns: int = 3) -> Path:
-    """Predicted vs measured torque on the validation rows: a few columns over ``seconds``, and all rows as a
-    scatter plot."""
-    plt = pyplot()
-    fig, axes = plt.subplots(columns + 1, 1, figsize=(9, 2.2 * (columns + 1) + 1.5),
-                             gridspec_kw={"height_ratios": [1] * columns + [2]})
-    rows = slice(fit.split, min(log.num_steps, fit.split + max(2, int(round(seconds / log.dt)))))
-    time = np.arange(rows.stop - rows.start) * log.dt
-    # the columns that work hardest on the validation rows
-    picked = np.argsort(-np.abs(log.tau[fit.split:]).mean(axis=0))[:columns]
-    for ax, j in zip(axes[:columns], picked, strict=False):
-        ax.plot(time, log.tau[rows, j], label="measured", linewidth=1.4)
-        ax.plot(time, fit.predicted[rows, j], "--", label=f"{fit.kind} network", linewidth=1.2)
-        ax.set_title(log.joint_names[j], fontsize=9)
-        ax.set_ylabel("torque (N m)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper right")
-    axes[columns - 1].set_xlabel("time (s, validation rows)")
-    ax = axes[columns]
-    measured, predicted = log.tau[fit.split:].ravel(), fit.predicted[fit.split:].ravel()
-    shown = np.random.default_rng(0).choice(measured.size, size=min(measured.size, 20000), replace=False)
-    ax.scatter(measured[shown], predicted[shown], s=1, alpha=0.3)
-    low, high = float(measured.min()), float(measured.max())
-    ax.plot([low, high], [low, high], "k--", linewidth=0.8)
-    ax.set_xlabel("measured torque (N m)")
-    ax.set_ylabel("predicted torque (N m)")
-    ax.set_title(f"validation rows: RMS error {fit.validation_rms:.2f} N m (train {fit.train_rms:.2f} N m), "
-                 f"torque RMS {_rms(measured):.1f} N m", fontsize=9)
-    ax.grid(alpha=0.3)
-    return save_figure(fig, path)
