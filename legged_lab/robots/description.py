@@ -83,28 +83,28 @@ def resolve_path(path: str) -> Path:
     return Path(os.path.expanduser(text))
 
 
-def asset_path(asset_cfg) -> Path:
-    """The robot file of an asset config: ``asset.file`` expanded (resolve_path). A relative path is relative to
-    the Python file that defines the config class setting it, so that a robot file next to its config module is
-    found from any working directory; a value set on the config itself (--set) is relative to the working
-    directory, as a path on the command line is."""
-    if not asset_cfg.file:
-        raise RobotDescriptionError("asset.file is not set: give the robot's .urdf or .urdf.xacro file")
-    return _config_path(asset_cfg, "file", asset_cfg.file)
-
-
-def _config_path(asset_cfg, field: str, value: str) -> Path:
-    """``value`` of ``asset.<field>`` as a path (resolve_path); relative: to the Python file of the config class
-    that sets the field, or, set on the config itself (--set), to the working directory."""
-    path = resolve_path(value)
+def config_file_path(section, field: str, value: str | None = None) -> Path:
+    """The file a path-valued config field names (``value`` when the field holds several, e.g. a dict of
+    folders), expanded (resolve_path). A relative path is relative to the Python file that defines the config
+    class setting the field, so that a file next to its config module is found from any working directory; a
+    value set on the config itself (--set) is relative to the working directory, as a path on the command
+    line is."""
+    path = resolve_path(getattr(section, field) if value is None else value)
     if path.is_absolute():
         return path
-    if field not in vars(asset_cfg):
-        setter = next((cls for cls in type(asset_cfg).__mro__ if field in vars(cls)), None)
+    if field not in vars(section):
+        setter = next((cls for cls in type(section).__mro__ if field in vars(cls)), None)
         module_file = getattr(sys.modules.get(getattr(setter, "__module__", "")), "__file__", None)
         if module_file:  # (a class typed into an interactive session has none)
             return Path(module_file).resolve().parent / path
     return Path.cwd() / path
+
+
+def asset_path(asset_cfg) -> Path:
+    """The robot file of an asset config: ``asset.file`` (config_file_path)."""
+    if not asset_cfg.file:
+        raise RobotDescriptionError("asset.file is not set: give the robot's .urdf or .urdf.xacro file")
+    return config_file_path(asset_cfg, "file")
 
 
 def expand_to_urdf(path: Path, xacro_args: dict | None = None) -> str:
@@ -138,7 +138,7 @@ def resolve_meshes(urdf: str, robot_file: Path, asset_cfg) -> str:
         root = ET.fromstring(urdf)
     except ET.ParseError as exc:
         raise RobotDescriptionError(f"malformed URDF in {robot_file}: {exc}") from exc
-    packages = {name: _config_path(asset_cfg, "package_dirs", folder)
+    packages = {name: config_file_path(asset_cfg, "package_dirs", folder)
                 for name, folder in (getattr(asset_cfg, "package_dirs", None) or {}).items()}
     for link in root.iter("link"):
         for mesh in link.iter("mesh"):
