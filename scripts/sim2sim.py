@@ -1,0 +1,69 @@
+"""Sim-to-sim: a trained policy in plain MuJoCo (from its exported bundle alone) next to MuJoCo Warp.
+
+    python scripts/sim2sim.py --task=anymal_flat                        # newest run, newest checkpoint
+    python scripts/sim2sim.py --task=anymal_flat --load_run <run> --friction 0.5 --latency 0.01
+    python scripts/sim2sim.py --task=cubebot --load_run <run> --added_mass 0.2
+
+Exports the checkpoint's bundle into the run's exported/ folder (as play.py does), runs the scripted
+commands in both simulators and prints the comparison; writes sim2sim/sim2sim_<it>[_<tag>].json and .png
+into the run's folder. The perturbations act on plain MuJoCo only: MuJoCo Warp is the nominal reference.
+See docs/deploy.md.
+"""
+
+from __future__ import annotations
+
+from legged_lab.deploy import sim2sim
+from legged_lab.deploy.bundle import export_bundle, load_bundle
+from legged_lab.deploy.mujoco_robot import Perturbation
+from legged_lab.tasks import registry
+from legged_lab.tasks.inference import load_trained
+from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
+from legged_lab.utils.errors import UserError
+
+
+def run(args) -> None:
+    if args.segment_s <= 0:
+        raise UserError(f"--segment_s {args.segment_s} must be positive")
+    if args.friction <= 0 or args.latency < 0 or args.push_interval < 0 or args.push_velocity < 0:
+        raise UserError("--friction must be positive; --latency, --push_interval and --push_velocity non-negative")
+    duration = {}
+
+    def prepare(env_cfg):
+        duration["s"] = sim2sim.script_duration(env_cfg, args.segment_s)
+        sim2sim.prepare_env_cfg(env_cfg, duration["s"])
+
+    args.num_envs = 1
+    trained = load_trained(args, prepare_env_cfg=prepare)
+    task = registry.resolve_name(args.task)
+    folder = export_bundle(trained.env, trained.policy, trained.run_dir / "exported", task, trained.checkpoint)
+    print(f"exported the bundle to {folder}")
+    perturbation = Perturbation(friction=args.friction, added_mass=args.added_mass, latency=args.latency,
+                                push_interval=args.push_interval, push_velocity=args.push_velocity,
+                                seed=args.seed or 0)
+    bundle = load_bundle(folder)
+    result, traces = sim2sim.compare(trained.env, trained.policy, bundle, task, trained.checkpoint, args.segment_s,
+                                     duration["s"], perturbation)
+    print(sim2sim.format_report(result))
+    it = trained.checkpoint.stem.split("_")[1]
+    tag = f"_{args.tag}" if args.tag else ""
+    json_path, png = sim2sim.write_report(result, traces, bundle.contract["control"]["dt"],
+                                          trained.run_dir / "sim2sim" / f"sim2sim_{it}{tag}")
+    print(f"table: {json_path}  plot: {png}")
+
+
+def main(argv=None) -> None:
+    parser = build_parser("Run a trained policy in plain MuJoCo next to MuJoCo Warp.")
+    parser.add_argument("--segment_s", type=float, default=2.5, help="seconds per scripted command (default 2.5)")
+    parser.add_argument("--friction", type=float, default=1.0, help="plain MuJoCo: multiply every friction by this")
+    parser.add_argument("--added_mass", type=float, default=0.0, help="plain MuJoCo: kg added to the base")
+    parser.add_argument("--latency", type=float, default=0.0, help="plain MuJoCo: s from policy output to targets")
+    parser.add_argument("--push_interval", type=float, default=0.0, help="plain MuJoCo: s between pushes (0: none)")
+    parser.add_argument("--push_velocity", type=float, default=0.0,
+                        help="plain MuJoCo: a push sets the base's x, y velocity to U(-this, this) m/s")
+    parser.add_argument("--tag", default="", help="suffix of the output files (e.g. low_friction)")
+    args = parse_args(parser, argv)
+    run_or_exit(lambda: run(args))
+
+
+if __name__ == "__main__":
+    main()
