@@ -1,12 +1,18 @@
-"""Write a task's compiled scene (robot, floor, motors, camera) as MJCF for MuJoCo's own viewer.
+"""Write a task's compiled scene (robot, ground, motors, camera, options) as MJCF for plain MuJoCo.
 
     python scripts/export_mjcf.py --task=anymal_flat -o anymal_c.xml
-    python -m mujoco.viewer --mjcf=anymal_c.xml
+    python scripts/export_mjcf.py --task=anymal_flat -o anymal_c_pd.xml --position_actuators
+    python -m mujoco.viewer --mjcf=anymal_c_pd.xml        # then load the keyframe "home" (Simulation > Key)
+
+The scene has a keyframe "home": the task's default pose resting on the ground. Its joints are driven by
+torque motors, which the task's PD law (in legged_lab's simulator, or a controller of your own) feeds; with
+--position_actuators they are MuJoCo position actuators with the task's gains (velocity actuators for a
+velocity-controlled task), forces clipped to the effort limits, so that the model holds its pose on its own.
 """
 
 from __future__ import annotations
 
-from legged_lab.robots.description import build_robot, export_mjcf
+from legged_lab.deploy.scene import KEYFRAME, write_scene
 from legged_lab.tasks import registry
 from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
 
@@ -14,15 +20,22 @@ from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
 def export(args) -> None:
     env_cfg, train_cfg = registry.get_cfgs(args.task)
     registry.update_cfgs_from_args(env_cfg, train_cfg, args)
-    robot = build_robot(env_cfg.asset, env_cfg.sim, env_cfg.terrain, env_cfg.viewer.camera_distance)
-    path = export_mjcf(robot, args.output or f"{registry.resolve_name(args.task)}.xml")
-    m = robot.model
-    print(f"wrote {path}: {m.nbody - 1} bodies, {m.njnt} joints, {m.nu} motors, {m.ngeom} geoms")
+    env_cfg.env.num_envs = 1  # the env resolves the joint tables (default angles, gains, limits)
+    args.device = args.device or "cpu"
+    env, _ = registry.make_env(args.task, args, env_cfg=env_cfg, seed=train_cfg.seed)
+    path = write_scene(env, args.output or f"{registry.resolve_name(args.task)}.xml",
+                       "pd" if args.position_actuators else "motor")
+    m = env.mj_model
+    kind = "PD actuators" if args.position_actuators else "torque motors"
+    print(f"wrote {path}: {m.nbody - 1} bodies, {m.njnt} joints, {m.nu} {kind}, {m.ngeom} geoms, "
+          f"keyframe '{KEYFRAME}'")
 
 
 def main(argv=None) -> None:
     parser = build_parser("Export a task's scene as MJCF.")
     parser.add_argument("-o", "--output", help="MJCF file to write (default: <task>.xml)")
+    parser.add_argument("--position_actuators", action="store_true",
+                        help="drive the joints with MuJoCo actuators holding the task's gains, not torque motors")
     args = parse_args(parser, argv)
     run_or_exit(lambda: export(args))
 

@@ -1,13 +1,16 @@
-"""Replay a trained policy: export it, record a video and plot its states.
+"""Replay a trained policy: export its bundle, then steer it in MuJoCo's viewer or (--headless) record it.
 
-    python scripts/play.py --task=anymal_flat                 # newest run, newest checkpoint
-    python scripts/play.py --task=cubebot --load_run <run> --checkpoint 500
+    python scripts/play.py --task=anymal_flat                  # newest run, newest checkpoint, in the viewer
+    python scripts/play.py --task=cubebot --load_run <run> --checkpoint 500 --headless
     python scripts/play.py --task=my_robot        # a task of your own file: the run recorded the file
 
 "Newest" is by time: the run whose newest checkpoint was written last, and its highest iteration.
 
-Writes into the run's folder: exported/policy.pt (TorchScript), exported/policy.onnx,
-videos/play_<it>.mp4 (+ a PNG frame) and plots/play_<it>.png.
+Writes into the run's folder: exported/ (policy.onnx, policy.json and robot.xml: the deployable bundle,
+docs/deploy.md; policy.pt, TorchScript) and plots/play_<it>.png; with --headless also videos/play_<it>.mp4,
+a PNG frame and a contact sheet of frames, videos/play_<it>_sheet.png. Without --headless the viewer runs
+until its window closes (or --steps): arrows and , . set the velocity command, Space pauses, Backspace
+resets, Enter pushes, Page Down / Up switch the followed robot, H shows the height scan, F contact forces.
 """
 
 from __future__ import annotations
@@ -18,11 +21,16 @@ select_gl_backend()  # before mujoco is imported
 
 import torch  # noqa: E402
 
+from legged_lab.deploy.bundle import export_bundle  # noqa: E402
+from legged_lab.tasks import registry  # noqa: E402
 from legged_lab.tasks.inference import load_trained  # noqa: E402
 from legged_lab.utils.cli import build_parser, parse_args, run_or_exit  # noqa: E402
 from legged_lab.utils.config import ConfigError  # noqa: E402
 from legged_lab.utils.plots import plot_traces  # noqa: E402
 from legged_lab.utils.progress import Progress  # noqa: E402
+from legged_lab.viewer.interactive import FIX as VIEWER_FIX  # noqa: E402
+from legged_lab.viewer.interactive import play_interactive  # noqa: E402
+from legged_lab.viewer.window import require_display  # noqa: E402
 
 
 def prepare_play_cfg(env_cfg, num_envs: int | None = None) -> None:
@@ -33,21 +41,28 @@ def prepare_play_cfg(env_cfg, num_envs: int | None = None) -> None:
     env_cfg.domain_rand.randomize_base_mass = False
 
 
-def play(args) -> None:
-    trained = load_trained(args, prepare_env_cfg=lambda cfg: prepare_play_cfg(cfg, args.num_envs))
-    env, runner, policy = trained.env, trained.runner, trained.policy
-    it = trained.checkpoint.stem.split("_")[1]
-    out = trained.run_dir
-    runner.export_policy_to_jit(str(out / "exported"), "policy.pt")
-    onnx_note = ""
-    try:
-        runner.export_policy_to_onnx(str(out / "exported"), "policy.onnx")
-    except Exception as exc:  # ONNX export depends on optional exporters; the TorchScript one is enough to deploy
-        onnx_note = f" (ONNX export failed: {type(exc).__name__}: {exc})"
-    print(f"exported policy to {out / 'exported'}{onnx_note}")
+class TraceRecorder:
+    """The env's play_traces() of every step, for the plot."""
 
+    def __init__(self, env) -> None:
+        self.env = env
+        self.traces: dict[str, dict[str, list]] = {}
+
+    def __call__(self) -> None:
+        for panel, lines in self.env.play_traces().items():
+            for label, value in lines.items():
+                self.traces.setdefault(panel, {}).setdefault(label, []).append(value.detach().clone())
+
+    def plot(self, path, title: str):
+        series = {p: {k: torch.stack(v).float().cpu().numpy() for k, v in lines.items()}
+                  for p, lines in self.traces.items()}
+        return plot_traces(series, self.env.dt, path, title=title)
+
+
+def record_headless(env, policy, steps: int, record_video: bool, traces: TraceRecorder):
+    """Run ``steps`` control steps; returns the VideoRecorder (None without a video)."""
     recorder = None
-    if not args.no_video:
+    if record_video:
         try:
             from legged_lab.utils.render import VideoRecorder
 
@@ -57,34 +72,52 @@ def play(args) -> None:
             raise
         except Exception as exc:  # no OpenGL context on this machine: play the policy without a video
             print(f"note: no video ({type(exc).__name__}: {exc}); set MUJOCO_GL=egl or osmesa")
-
-    steps = args.steps or env.max_episode_length
-    traces: dict[str, dict[str, list]] = {}
     obs = env.get_observations()
     shown = Progress(steps, f"playing {env.num_envs} worlds" + (" and recording" if recorder is not None else ""))
     with torch.inference_mode():
         for _ in range(steps):
             obs, _, _, _ = env.step(policy(obs))
-            for panel, lines in env.play_traces().items():
-                for label, value in lines.items():
-                    traces.setdefault(panel, {}).setdefault(label, []).append(value.detach().clone())
+            traces()
             if recorder is not None:
                 recorder.capture()
             shown.advance()
-    series = {p: {k: torch.stack(v).float().cpu().numpy() for k, v in lines.items()} for p, lines in traces.items()}
-    plot = plot_traces(series, env.dt, out / "plots" / f"play_{it}.png", title=f"{args.task}, checkpoint {it}")
-    print(f"plot: {plot}")
+    return recorder
+
+
+def play(args) -> None:
+    if not args.headless:
+        require_display(VIEWER_FIX)  # before anything is built
+    trained = load_trained(args, prepare_env_cfg=lambda cfg: prepare_play_cfg(cfg, args.num_envs))
+    env, runner, policy = trained.env, trained.runner, trained.policy
+    it = trained.checkpoint.stem.split("_")[1]
+    out = trained.run_dir
+    runner.export_policy_to_jit(str(out / "exported"), "policy.pt")
+    export_bundle(env, policy, out / "exported", registry.resolve_name(args.task), trained.checkpoint)
+    print(f"exported the policy bundle to {out / 'exported'} (policy.onnx, policy.json, robot.xml; policy.pt)")
+
+    traces = TraceRecorder(env)
+    title = f"{args.task}, checkpoint {it}"
+    if not args.headless:
+        steps = play_interactive(env, policy, args.steps, on_step=traces)
+        print(f"viewer closed after {steps} steps")
+        if steps:
+            print(f"plot: {traces.plot(out / 'plots' / f'play_{it}.png', title)}")
+        return
+    recorder = record_headless(env, policy, args.steps or env.max_episode_length, not args.no_video, traces)
+    print(f"plot: {traces.plot(out / 'plots' / f'play_{it}.png', title)}")
     if recorder is not None:
         video = recorder.save(out / "videos" / f"play_{it}.mp4", fps=1.0 / env.dt)
         frame = recorder.save_frame(out / "videos" / f"play_{it}.png", index=len(recorder.frames) // 2)
+        sheet = recorder.save_contact_sheet(out / "videos" / f"play_{it}_sheet.png", env.dt, title=title)
         recorder.close()
-        print(f"video: {video}  frame: {frame}")
+        print(f"video: {video}  frame: {frame}  contact sheet: {sheet}")
 
 
 def main(argv=None) -> None:
     parser = build_parser("Replay a trained policy.")
-    parser.add_argument("--steps", type=int, help="control steps to replay (default: one episode)")
-    parser.add_argument("--no_video", action="store_true", help="skip the video")
+    parser.add_argument("--steps", type=int,
+                        help="control steps to replay (default: one episode; in the viewer: until it closes)")
+    parser.add_argument("--no_video", action="store_true", help="--headless: skip the video")
     args = parse_args(parser, argv)
     run_or_exit(lambda: play(args))
 

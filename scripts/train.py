@@ -1,7 +1,7 @@
 """Train a policy with rsl-rl's PPO.
 
     python scripts/train.py --task=anymal_flat --headless
-    python scripts/train.py --task=cubebot --num_envs 8192 --max_iterations 610
+    python scripts/train.py --task=cubebot --num_envs 8192 --max_iterations 610    # with the viewer
     python scripts/train.py --task=anymal_flat --resume                    # the newest run goes on
     torchrun --nproc_per_node=2 scripts/train.py --task=anymal_flat --distributed
 
@@ -16,6 +16,10 @@ networks, the optimizer state (Adam's moments, the adaptive learning rate), the 
 first new iteration is the checkpoint's plus one; --max_iterations more follow) and the terrain
 curriculum (every world's level). What starts afresh: the episodes (every robot is reset) and the
 env's step counter (push timing).
+
+Without --headless, MuJoCo's viewer shows the first training worlds while PPO runs: V stops drawing (training
+then runs at full speed), Page Down / Up switch the followed robot. Without a display that is an error: pass
+--headless.
 """
 
 from __future__ import annotations
@@ -30,6 +34,9 @@ from legged_lab.tasks.runs import TrainingStopped
 from legged_lab.utils import distributed
 from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
 from legged_lab.utils.validation import check_values
+from legged_lab.viewer.training import FIX as VIEWER_FIX
+from legged_lab.viewer.training import watch_training
+from legged_lab.viewer.window import require_display
 
 
 def train(args) -> None:
@@ -40,6 +47,9 @@ def train(args) -> None:
     registry.update_cfgs_from_args(env_cfg, train_cfg, args)  # --seed and --set train.seed=N alike
     check_values(train_cfg, TRAIN_RULES)  # before the env is built: a bad --max_iterations fails at once
     distributed.configure(args, train_cfg, info)
+    watching = not args.headless and info.is_main
+    if watching:
+        require_display(VIEWER_FIX)  # before anything is built
     device = args.device or registry.default_device()
     args.device = device
     if device == "cpu":
@@ -53,6 +63,8 @@ def train(args) -> None:
                                                           write_logs=info.is_main)
     if log_dir is not None:
         print(f"logging to {log_dir}  (set-up took {time.time() - start:.1f} s)")
+    if watching:
+        runner.env = watch_training(env)  # the runner steps the env through the viewer
     try:
         runner.learn(train_cfg.runner.max_iterations, init_at_random_ep_len=True)
     except TrainingStopped as stopped:

@@ -22,7 +22,7 @@ def build_parser(description: str, default_task: str = "anymal_flat") -> argpars
     p.add_argument("--load_run", type=str, help="run folder to load; -1 = newest")
     p.add_argument("--checkpoint", type=int, help="checkpoint number to load; -1 = newest")
     p.add_argument("--headless", action="store_true",
-                   help="accepted for legged_gym compatibility: there is no viewer window, videos render offscreen")
+                   help="no viewer window: play.py records a video and plots, train.py trains without drawing")
     p.add_argument("--num_envs", type=int, help="number of parallel worlds")
     p.add_argument("--seed", type=int, help="random seed")
     p.add_argument("--max_iterations", type=int, help="training iterations")

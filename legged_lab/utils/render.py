@@ -10,6 +10,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import numpy as np
+
 from legged_lab.utils.config import ConfigError
 
 
@@ -62,6 +64,26 @@ class VideoRecorder:
         path.parent.mkdir(parents=True, exist_ok=True)
         imageio.imwrite(path, self.frames[index])
         return path
+
+    def save_contact_sheet(self, path: str | Path, dt: float, count: int = 12, columns: int = 4,
+                           title: str = "") -> Path:
+        """``count`` frames spread evenly over the recording (first to last) in a grid, each labelled with its
+        time (``dt`` s between frames): a run judged at a glance."""
+        from legged_lab.utils.plots import pyplot, save_figure
+
+        plt = pyplot()
+        picks = np.unique(np.linspace(0, len(self.frames) - 1, min(count, len(self.frames))).round().astype(int))
+        rows = -(-len(picks) // columns)
+        h, w = self.frames[0].shape[:2]
+        fig, axes = plt.subplots(rows, columns, figsize=(columns * 3.2, rows * 3.2 * h / w + 0.4), squeeze=False)
+        for ax in axes.flat:
+            ax.axis("off")
+        for ax, index in zip(axes.flat, picks, strict=False):
+            ax.imshow(self.frames[index])
+            ax.set_title(f"t = {(index + 1) * dt:.2f} s", fontsize=9)  # frames follow the steps
+        if title:
+            fig.suptitle(title)
+        return save_figure(fig, path)
 
     def close(self) -> None:
         self.renderer.close()
