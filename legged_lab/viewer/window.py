@@ -9,6 +9,7 @@ so they are drawn on a grid beside each other; on a heightfield each stands on i
 
 from __future__ import annotations
 
+import copy
 import os
 import queue
 
@@ -43,7 +44,12 @@ class EnvViewer:
         except Exception as exc:  # glfw missing, or no GLFW library
             raise ViewerUnavailable(f"MuJoCo's viewer cannot start ({exc}): {fix}") from exc
         self.env = env
-        self.model = env.mj_model
+        self.model = copy.copy(env.mj_model)  # the viewer's own: its drawing scales change below
+        # Contact-force arrows (MuJoCo's F key): the robot's weight as long as twice the camera distance (a foot
+        # of a standing quadruped: half of that); MuJoCo's default scale draws them inside the legs.
+        weight = float(self.model.body_mass.sum()) * float(np.linalg.norm(self.model.opt.gravity))
+        length = 2.0 * env.cfg.viewer.camera_distance
+        self.model.vis.map.force = length * float(self.model.stat.meanmass) / max(weight, 1e-9)
         self.worlds = list(range(min(num_worlds, env.num_envs, MAX_DRAWN_WORLDS)))
         self.shown = mujoco.MjData(self.model)  # the viewer's own: the followed world
         self.others = [mujoco.MjData(self.model) for _ in self.worlds]
@@ -111,11 +117,10 @@ class EnvViewer:
                                         mujoco.mjtCatBit.mjCAT_DYNAMIC, scene)
             if scan is not None:
                 self._add_points(scene, scan + self.offsets[self.followed])
-            texts = [(mujoco.mjtFontScale.mjFONTSCALE_150, mujoco.mjtGridPos.mjGRID_TOPLEFT, *self.overlay)]
-            if self.status:
-                texts.append((mujoco.mjtFontScale.mjFONTSCALE_150, mujoco.mjtGridPos.mjGRID_BOTTOMLEFT,
-                              self.status, ""))
-            self.handle.set_texts(texts)
+        texts = [(mujoco.mjtFontScale.mjFONTSCALE_100, mujoco.mjtGridPos.mjGRID_TOPLEFT, *self.overlay)]
+        if self.status:
+            texts.append((mujoco.mjtFontScale.mjFONTSCALE_150, mujoco.mjtGridPos.mjGRID_BOTTOMLEFT, self.status, ""))
+        self.handle.set_texts(texts)  # (outside the lock: it waits for the render thread)
         self.handle.sync()
 
     def _scan_points(self) -> np.ndarray:
