@@ -26,7 +26,7 @@ from legged_lab.utils.plots import read_scalars
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "scripts"
-FAST = ("--device=cpu", "--num_envs=2", "--set", "runner.num_steps_per_env=4",
+FAST = ("--device=cpu", "--num_envs=2", "--headless", "--set", "runner.num_steps_per_env=4",
         "--set", "algorithm.num_learning_epochs=1", "--set", "algorithm.num_mini_batches=1")
 
 
@@ -154,7 +154,7 @@ def test_a_truncated_checkpoint_is_corrupt_for_play_and_resume(walk_run, tmp_pat
     checkpoint.write_bytes(data[: len(data) // 2])
     before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
     line = one_error_line(run_script("play.py", "--task=anymal_flat", "--device=cpu", "--num_envs=2", "--steps=2",
-                                     "--no_video", f"--log_root={tmp_path}"))
+                                     "--headless", "--no_video", f"--log_root={tmp_path}"))
     assert f"checkpoint {checkpoint} is corrupt or truncated" in line and "--checkpoint N" in line, line
     assert "does not fit" not in line
     line = one_error_line(run_script("train.py", "--task=anymal_flat", *FAST, "--max_iterations=1", "--resume",
@@ -293,7 +293,7 @@ def test_play_finds_the_config_file_a_run_was_trained_with(tmp_path):
     assert result.returncode == 0, result.stderr[-3000:]
     (run,) = runs_in(log_root / "my_robot")
     assert json.loads((run / "train_cfg.json").read_text())["config_file"] == str(config_file.resolve())
-    play = ("play.py", "--task=my_robot", "--device=cpu", "--num_envs=2", "--steps=2", "--no_video",
+    play = ("play.py", "--task=my_robot", "--device=cpu", "--num_envs=2", "--steps=2", "--headless", "--no_video",
             f"--log_root={log_root}")
     result = run_script(*play)
     assert result.returncode == 0, result.stderr[-3000:]

@@ -47,13 +47,16 @@ def test_training_writes_checkpoints_and_configs(trained_run):
 def test_play_loads_exports_records_and_torchscript_matches_actor(trained_run):
     log_root = trained_run.parents[1]
     out = run_script("play.py", "--task=anymal_flat", f"--log_root={log_root}", "--device=cpu", "--steps=15",
-                     "--num_envs=2")
+                     "--num_envs=2", "--headless")
     assert "playing 2 worlds and recording: 15/15 steps" in out.stdout
     jit_path = trained_run / "exported" / "policy.pt"
-    assert jit_path.is_file() and (trained_run / "exported" / "policy.onnx").is_file()
+    assert jit_path.is_file()
+    assert {p.name for p in (trained_run / "exported").iterdir()} == {"policy.pt", "policy.onnx", "policy.json",
+                                                                     "robot.xml"}  # the bundle, no .onnx.data
     assert (trained_run / "plots" / "play_1.png").stat().st_size > 10_000
     video = trained_run / "videos" / "play_1.mp4"
     assert video.stat().st_size > 1_000 and video.read_bytes()[4:8] == b"ftyp"  # an mp4 container
+    assert (trained_run / "videos" / "play_1_sheet.png").stat().st_size > 50_000  # the contact sheet of frames
 
     # The exported TorchScript policy reproduces the actor's deterministic actions.
     from types import SimpleNamespace
@@ -99,7 +102,7 @@ def test_mistyped_config_key_names_the_nearest(tmp_path):
 
 
 def test_captured_update_with_rsl_rl_ppo_is_one_line(tmp_path):
-    line = _one_error_line(run_script("train.py", "--task=cubebot", "--device=cpu", "--num_envs=4",
+    line = _one_error_line(run_script("train.py", "--task=cubebot", "--device=cpu", "--num_envs=4", "--headless",
                                       f"--log_root={tmp_path}", "--set", "algorithm.class_name=PPO",
                                       "--set", "algorithm.capture_update=True", check=False))
     assert "algorithm.capture_update=True needs algorithm.class_name" in line and "SyncFreePPO" in line
@@ -108,16 +111,17 @@ def test_captured_update_with_rsl_rl_ppo_is_one_line(tmp_path):
 
 
 def test_missing_run_and_incompatible_checkpoint(trained_run, tmp_path):
-    line = _one_error_line(run_script("play.py", "--task=anymal_flat", "--device=cpu", f"--log_root={tmp_path}",
-                                      check=False))
+    line = _one_error_line(run_script("play.py", "--task=anymal_flat", "--device=cpu", "--headless",
+                                      f"--log_root={tmp_path}", check=False))
     assert "no runs in" in line and "train first" in line
     log_root = trained_run.parents[1]
     before = sorted(p.name for p in trained_run.rglob("*"))
-    line = _one_error_line(run_script("play.py", "--task=anymal_flat", "--device=cpu", f"--log_root={log_root}",
-                                      "--set", "actor.hidden_dims=[64, 64]", "--num_envs=2", check=False))
+    line = _one_error_line(run_script("play.py", "--task=anymal_flat", "--device=cpu", "--headless",
+                                      f"--log_root={log_root}", "--set", "actor.hidden_dims=[64, 64]", "--num_envs=2",
+                                      check=False))
     assert "does not fit" in line and "model_1.pt" in line
-    line = _one_error_line(run_script("play.py", "--task=cubebot", "--device=cpu", f"--log_root={log_root}",
-                                      "--experiment_name=flat_anymal_c", check=False))
+    line = _one_error_line(run_script("play.py", "--task=cubebot", "--device=cpu", "--headless",
+                                      f"--log_root={log_root}", "--experiment_name=flat_anymal_c", check=False))
     assert "trained for task 'anymal_flat'" in line
     assert sorted(p.name for p in trained_run.rglob("*")) == before  # nothing overwritten or added
 
@@ -141,7 +145,7 @@ def test_a_bug_in_a_term_shows_its_traceback_and_a_bad_set_stays_one_line(tmp_pa
     config_file = tmp_path / "buggy.py"
     config_file.write_text(BUGGY_TERM)
     common = (f"--config_file={config_file}", "--task=buggy_anymal", "--num_envs=2", "--device=cpu",
-              "--max_iterations=1", f"--log_root={tmp_path / 'logs'}")
+              "--max_iterations=1", f"--log_root={tmp_path / 'logs'}", "--headless")
     result = run_script("train.py", *common, check=False)
     assert result.returncode == 1, result.stderr
     assert "Traceback" in result.stderr and "_reward_tracking_lin_vel" in result.stderr
@@ -152,7 +156,7 @@ def test_a_bug_in_a_term_shows_its_traceback_and_a_bad_set_stays_one_line(tmp_pa
 
 def test_missing_robot_file_is_one_line(tmp_path):
     line = _one_error_line(run_script("train.py", "--task=anymal_flat", "--device=cpu", f"--log_root={tmp_path}",
-                                      "--set", "asset.file=/nonexistent/robot.urdf", check=False))
+                                      "--headless", "--set", "asset.file=/nonexistent/robot.urdf", check=False))
     assert "robot file not found" in line and "/nonexistent/robot.urdf" in line
 
 
