@@ -2,8 +2,8 @@
 
 URDF holds the links, joints, inertias, limits and primitive collision shapes. In code we add the
 floating base, the floor, one torque motor per actuated joint (the PD law runs in our own kernel),
-lights, a tracking camera and the solver options. ``export_mjcf`` writes the result as MJCF so it
-opens in MuJoCo's own viewer (``python -m mujoco.viewer --mjcf=<file>``).
+lights, a tracking camera and the solver options. ``legged_lab.deploy.scene`` writes the result as MJCF
+(with a keyframe at the task's default pose) for plain MuJoCo and its viewer.
 """
 
 from __future__ import annotations
@@ -352,11 +352,3 @@ def _add_camera(spec: mujoco.MjSpec, root, distance: float) -> None:
     root.add_camera(name="track", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
                     pos=[-1.6 * distance, -2.2 * distance, 1.0 * distance],
                     xyaxes=[0.81, -0.59, 0, 0.20, 0.28, 0.94])
-
-
-def export_mjcf(robot: RobotModel, path: str | Path) -> Path:
-    """Write the compiled scene as an MJCF file that MuJoCo's viewer opens."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(robot.spec.to_xml())
-    return path
