@@ -19,7 +19,6 @@ import copy
 import dataclasses
 import json
 import logging
-import math
 import warnings
 from datetime import datetime, timezone
 from pathlib import Path
@@ -48,8 +47,9 @@ class BundleError(UserError, ValueError):
 
 
 def _numbers(values) -> list:
-    """A JSON list of floats; non-finite values (an unlimited joint) become null."""
-    return [float(v) if math.isfinite(float(v)) else None for v in np.asarray(values, dtype=np.float64).ravel()]
+    """A JSON list of the env's float32 values, each written in its shortest form that reads back as the same
+    float32 (0.4, not 0.4000000059604645); non-finite values (an unlimited joint) become null."""
+    return [float(str(v)) if np.isfinite(v) else None for v in np.asarray(values, dtype=np.float32).ravel()]
 
 
 def build_contract(env, task: str, checkpoint: Path | None = None) -> dict:

@@ -178,14 +178,15 @@ def format_report(result: dict) -> str:
     for key in result[sims[0]]["metrics"]:
         values = [result[name]["metrics"][key] for name in sims]
         lines.append(f"{key:<{width}}" + "".join(f"{v:>14d}" if isinstance(v, int) else f"{v:>14.3f}" for v in values))
-    commanded = bool(result["commands"])
+    if not result["commands"]:
+        return "\n".join(lines)
     lines.append("")
-    head = "command (vx, vy, yaw)" if commanded else "segment"
-    lines.append(f"{'segment':<24}{head:>24}" + "".join(f"{name + (' (vx, vy, yaw, z)'):>32}" for name in sims))
+    lines.append("means over the second half of each command:")
+    lines.append(f"{'command':<24}{'vx, vy, yaw':>20}" + "".join(f"{name + ' vx, vy, yaw, z':>32}" for name in sims))
     for i, seg in enumerate(result["segments"]):
-        cmd = " ".join(f"{v:+.2f}" for v in seg["command"]) if commanded else ""
+        cmd = " ".join(f"{v:+.2f}" for v in seg["command"])
         cells = "".join(f"{' '.join(f'{v:+.2f}' for v in result[name]['segments'][i]):>32}" for name in sims)
-        lines.append(f"{seg['label']:<24}{cmd:>24}{cells}")
+        lines.append(f"{seg['label']:<24}{cmd:>20}{cells}")
     return "\n".join(lines)
 
 
