@@ -5,8 +5,8 @@ their convex hulls or are replaced by boxes: ``asset.collision_meshes``). Mesh f
 ``package://`` (``asset.package_dirs``, then ROS-style the folders above the robot file) or relative paths; COLLADA
 (.dae) meshes are converted to STL with trimesh. In code we add the floating base, the floor, one torque motor
 per actuated joint (the env's actuator computes the torques), lights and a tracking camera;
-``legged_lab.sim.options`` sets the solver options. ``export_mjcf`` writes the result as MJCF so it opens in
-MuJoCo's own viewer (``python -m mujoco.viewer --mjcf=<file>``).
+``legged_lab.sim.options`` sets the solver options. ``legged_lab.deploy.scene`` writes the result as MJCF
+(with a keyframe at the task's default pose) for plain MuJoCo and its viewer.
 """
 
 from __future__ import annotations
@@ -464,11 +464,3 @@ def _add_camera(spec: mujoco.MjSpec, root, distance: float) -> None:
     root.add_camera(name="track", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
                     pos=[-1.6 * distance, -2.2 * distance, 1.0 * distance],
                     xyaxes=[0.81, -0.59, 0, 0.20, 0.28, 0.94])
-
-
-def export_mjcf(robot: RobotModel, path: str | Path) -> Path:
-    """Write the compiled scene as an MJCF file that MuJoCo's viewer opens."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(robot.spec.to_xml())
-    return path
