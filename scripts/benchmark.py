@@ -148,9 +148,10 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
     env.reset()
     unstable = torch.zeros((), device=dev)
     random_step = _random_step(env, unstable)
-    random_step()  # also captures the step graph
+    random_step()  # eager: compiles every kernel
+    random_step()  # captures the step graph (CUDA), outside the timed steps
     _sync(dev)
-    # Bytes the env holds: warp's pool (Model, Data, graphs) plus torch's allocations (env buffers).
+    # Bytes the env holds: warp's pool (Model, Data) plus torch's allocations (env buffers, the step graph).
     env_bytes = (wp.get_mempool_used_mem_current(device) - warp_before
                  + torch.cuda.memory_allocated(dev) - torch_before) if cuda else 0
     env_step_s = _timed(random_step, steps, dev) / steps

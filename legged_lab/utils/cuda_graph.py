@@ -15,9 +15,10 @@ it returned during the capture. Rules every capture here follows:
 - a replay rewrites the outputs in place; callers that keep outputs across calls (rsl-rl keeps every step's
   observations and logs) get copies.
 
-``CapturedStage`` is an env stage (the step, the reset): eager on its first call, captured on its second,
-replayed after. ``capture_training_step`` is torch's recipe for a network's forward, backward and optimizer
-step (the PPO update), whose warm-up runs on a side stream.
+``CapturedStage`` is a stage of simulation work (the env step, the env reset, the benchmark's bare physics
+step): eager on its first call, captured on its second, replayed after. ``capture_training_step`` is torch's
+recipe for a network's forward, backward and optimizer step (the PPO update), whose warm-up runs on a side
+stream.
 """
 
 from __future__ import annotations
@@ -72,7 +73,7 @@ def copy_outputs(outputs: Any) -> Any:
 
 
 class CapturedStage:
-    """An env stage that is a CUDA graph after its first call (on CUDA with ``enabled``; eager otherwise).
+    """A stage that is a CUDA graph after its first call (on CUDA with ``enabled``; eager otherwise).
 
     ``stage_fn(*inputs)`` is the stage's device work and returns its outputs. The first call runs it eagerly
     on the caller's arguments (the warm-up); the second copies them into static input buffers shaped like
