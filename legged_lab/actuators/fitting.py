@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -165,36 +166,45 @@ def predict_mlp(net: nn.Module, log: ActuatorLog, history: int) -> np.ndarray:
     return y.reshape(log.tau.shape).numpy()
 
 
-def _sequences(log: ActuatorLog, rows: slice, length: int) -> tuple[torch.Tensor, torch.Tensor]:
-    """Windows of ``length`` rows of every column within ``rows`` that cross no series start but may begin at one:
-    inputs (n, length, 2) and torques (n, length, 1)."""
+def _sequences(log: ActuatorLog, rows: slice, length: int, warmup: int) -> tuple[torch.Tensor, ...]:
+    """Windows of ``length`` rows of every column within ``rows`` that cross no series start: every ``length // 2``
+    rows and at every series start. Returns inputs (n, length, 2), torques (n, length, 1) and the loss mask
+    (n, length, 1): a window that begins at a series start starts where the actuator does (zero state after a
+    reset), so all its rows count; in another one the first ``warmup`` rows do not (its zero state is not the
+    actuator's there)."""
     error, velocity = errors_and_velocities(log)
     starts = log.starts()
     first, last = rows.start, rows.stop
-    xs, ys = [], []
-    for begin in range(first, last - length + 1, length // 2):
+    stride = max(1, length // 2)
+    begins = set(range(first, last - length + 1, stride))
+    begins |= set((np.flatnonzero(starts[first:last - length + 1].any(axis=1)) + first).tolist())
+    xs, ys, masks = [], [], []
+    for begin in sorted(begins):
         inside = starts[begin + 1:begin + length].any(axis=0)  # a start after the first row breaks the window
-        keep = np.flatnonzero(~inside)
+        keep = np.flatnonzero(~inside & (starts[begin] | ((begin - first) % stride == 0)))
         if keep.size == 0:
             continue
         window = slice(begin, begin + length)
         xs.append(np.stack((error[window][:, keep], velocity[window][:, keep]), axis=-1).transpose(1, 0, 2))
         ys.append(log.tau[window][:, keep].T[..., None])
+        mask = np.ones((keep.size, length, 1), dtype=np.float32)
+        mask[~starts[begin, keep], :warmup] = 0.0
+        masks.append(mask)
     if not xs:
         raise ActuatorLogError(f"actuator log: no series of {length} rows without a restart in rows {first}..{last}; "
                                "record a longer log or fit with a shorter sequence length")
-    return torch.from_numpy(np.concatenate(xs)), torch.from_numpy(np.concatenate(ys))
+    return tuple(torch.from_numpy(np.concatenate(a)) for a in (xs, ys, masks))
 
 
 def fit_lstm(log: ActuatorLog, hidden: int = 8, layers: int = 2, sequence_length: int = 64, warmup: int = 16,
              epochs: int = 30, batch_size: int = 64, learning_rate: float = 3e-3, validation_share: float = 0.2,
              seed: int = 0, report: Callable[[str], None] = print) -> Fit:
-    """Fit an ActuatorLSTM on windows of ``sequence_length`` rows from a zero state; the first ``warmup`` rows of a
-    window that does not begin at a series start carry no loss (the state is still settling there)."""
+    """Fit an ActuatorLSTM on windows of ``sequence_length`` rows from a zero state (``_sequences``: windows at
+    series starts, and others whose first ``warmup`` rows carry no loss)."""
     torch.manual_seed(seed)
     split = _split_row(log, validation_share)
-    x_train, y_train = _sequences(log, slice(0, split), sequence_length)
-    x_val, y_val = _sequences(log, slice(split, log.num_steps), sequence_length)
+    x_train, y_train, m_train = _sequences(log, slice(0, split), sequence_length, warmup)
+    x_val, y_val, m_val = _sequences(log, slice(split, log.num_steps), sequence_length, warmup)
     net = ActuatorLSTM(hidden, layers)
     error_scale, velocity_scale, torque_scale = _scales(log)
     net.input_scale.copy_(torch.tensor([error_scale, velocity_scale]))
@@ -207,22 +217,26 @@ def fit_lstm(log: ActuatorLog, hidden: int = 8, layers: int = 2, sequence_length
         state = torch.zeros(layers, len(x), hidden)
         return net(x, (state, state.clone()))[0]
 
+    def masked_rms(x: torch.Tensor, y: torch.Tensor, mask: torch.Tensor) -> float:
+        return math.sqrt(float((((run(x) - y) ** 2) * mask).sum() / mask.sum()))
+
     for epoch in range(epochs):
         net.train()
         order = torch.randperm(len(x_train), generator=generator)
         for start in range(0, len(order), batch_size):
             batch = order[start:start + batch_size]
-            loss = torch.mean(((run(x_train[batch]) - y_train[batch])[:, warmup:] / torque_scale) ** 2)
+            squared = ((run(x_train[batch]) - y_train[batch]) / torque_scale) ** 2
+            loss = (squared * m_train[batch]).sum() / m_train[batch].sum()
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
         schedule.step()
         with torch.no_grad():
             net.eval()
-            train_rms, val_rms = (rms((run(x) - y)[:, warmup:].numpy()) for x, y in
-                                  ((x_train[:4096], y_train[:4096]), (x_val, y_val)))
+            train_rms = masked_rms(x_train[:4096], y_train[:4096], m_train[:4096])
+            val_rms = masked_rms(x_val, y_val, m_val)
         report(f"epoch {epoch + 1}/{epochs}: train {train_rms:.3f} N m, validation {val_rms:.3f} N m (RMS torque "
-               f"error on {sequence_length}-step windows after {warmup} steps)")
+               f"error on {sequence_length}-step windows)")
     predicted = predict_lstm(net, log)
     return Fit(net.eval(), "lstm", 1, predicted, split, rms(predicted[:split] - log.tau[:split]),
                rms(predicted[split:] - log.tau[split:]))
@@ -250,6 +264,8 @@ def save_network(fit: Fit, log: ActuatorLog, path: str | Path) -> Path:
     """The fitted network as TorchScript, with its metadata (METADATA_FILE)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    scripted = torch.jit.script(fit.net.cpu().eval())
-    torch.jit.save(scripted, str(path), _extra_files={METADATA_FILE: json.dumps(fit.metadata(log))})
+    with warnings.catch_warnings():  # TorchScript is what the actuators load (legged_lab.actuators.learned)
+        warnings.filterwarnings("ignore", category=DeprecationWarning, message=r".*torch\.jit")
+        scripted = torch.jit.script(fit.net.cpu().eval())
+        torch.jit.save(scripted, str(path), _extra_files={METADATA_FILE: json.dumps(fit.metadata(log))})
     return path

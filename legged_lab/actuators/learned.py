@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import re
+import warnings
 from pathlib import Path
 
 import torch
@@ -44,7 +45,11 @@ def load_network(cfg, actuator: str, drive: JointDrive, device: torch.device) ->
                           "network, e.g. {LEGGED_LAB_ROOT}/resources/actuators/anymal_c_mlp.pt)")
     extra = {METADATA_FILE: ""}
     try:
-        net = torch.jit.load(str(path), map_location=device, _extra_files=extra)
+        with warnings.catch_warnings():
+            # recent torch deprecates TorchScript; it is the format actuator networks ship in (legged_gym's,
+            # walk-these-ways') and the one the env step's CUDA graph replays
+            warnings.filterwarnings("ignore", category=DeprecationWarning, message=r".*torch\.jit")
+            net = torch.jit.load(str(path), map_location=device, _extra_files=extra)
     except (RuntimeError, ValueError) as exc:
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:200]
         raise ConfigError(f"control.actuator_network: {path} is not a TorchScript file ({first}); save the network "

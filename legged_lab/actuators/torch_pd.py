@@ -42,7 +42,7 @@ class TorchPD(TorchActuator):
         elif drive.control_type == "V":
             tau = drive.kp * (target - qd) - drive.kd * (qd - self._last_qvel) / drive.physics_dt
         else:
-            tau = target.clone()
+            tau = target
         self._last_qvel.copy_(qd)
         return tau
 
