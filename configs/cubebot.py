@@ -71,6 +71,7 @@ class CubeBotCfg(LeggedRobotCfg):
             root_pos = 1.0  # multiplies the root position (m)
             lin_vel = 0.5  # multiplies the root's world-frame linear velocity (m/s)
             ang_vel = 0.25  # multiplies the root's world-frame angular velocity (rad/s; the base's value too)
+            wheel_vel = 0.005  # multiplies the wheel speeds (rad/s): 1 / control.action_scale maps the limit to 1
 
     class noise(LeggedRobotCfg.noise):
         add_noise = False  # the write-up adds no observation noise

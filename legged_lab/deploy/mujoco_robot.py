@@ -103,7 +103,7 @@ class MujocoRobot:
         self.obs_clip = obs["clip"]
         self.terms = []
         for term in obs["terms"]:
-            if term["name"] not in TERMS or term["scale"] is None:
+            if term["name"] not in TERMS:
                 raise BundleError(f"observation term '{term['name']}' has no plain-MuJoCo definition "
                                   f"(legged_lab.deploy.observations.TERMS knows: {', '.join(TERMS)})")
             self.terms.append((TERMS[term["name"]], np.broadcast_to(np.asarray(term["scale"], dtype=np.float64),

@@ -351,7 +351,8 @@ class LeggedRobot(VecEnv):
         def columns(table, group):
             return torch.tensor([v for name in self._obs_names[group] for v in table[name]], device=self.device)
 
-        self._obs_scale_vecs = {group: columns(scales, group) for group in ("policy", "critic")}
+        # Per column of each group: the scale its term declares (the deploy bundle reads them too).
+        self.observation_scales = {group: columns(scales, group) for group in ("policy", "critic")}
         self.noise_scale_vec = columns(noise, "policy") * self.cfg.noise.noise_level
         self.add_noise = self.cfg.noise.add_noise
         self.num_obs = int(self.noise_scale_vec.shape[0])
@@ -635,7 +636,7 @@ class LeggedRobot(VecEnv):
     def compute_observations(self) -> None:
         clip = self.cfg.normalization.clip_observations
         terms = {name: fn() for name, fn in self._obs_fns.items()}  # raw quantities
-        scales = self._obs_scale_vecs
+        scales = self.observation_scales
         policy = torch.cat([terms[name] for name in self._obs_names["policy"]], dim=-1) * scales["policy"]
         shared = self._obs_groups_shared
         critic = policy if shared else (

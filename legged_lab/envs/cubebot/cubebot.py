@@ -112,8 +112,9 @@ class CubeBot(LeggedRobot):
     def _obs_root_ang_vel(self):
         return quat_rotate(self.root_quat, self.root_ang_vel_b)
 
+    @observation(scale="wheel_vel")
     def _obs_wheel_vel(self):
-        return self.wheel_speed_normalized
+        return self.dof_vel
 
     # reward terms
     def _reward_corner_height(self):
