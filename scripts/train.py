@@ -3,7 +3,7 @@
     python scripts/train.py --task=anymal_flat --headless
     python scripts/train.py --task=cubebot --num_envs 8192 --max_iterations 610    # with the viewer
     python scripts/train.py --task=anymal_flat --resume                    # the newest run goes on
-    torchrun --nproc_per_node=2 scripts/train.py --task=anymal_flat --distributed
+    torchrun --nproc_per_node=2 scripts/train.py --task=anymal_flat --headless --distributed
 
 Ctrl-C (SIGINT) or SIGTERM finishes the iteration in progress, saves it as model_<iteration>.pt, prints
 where, and exits with 130 (SIGINT) or 143 (SIGTERM); a second one aborts at once. A checkpoint is
