@@ -310,7 +310,8 @@ a description, edit the comment in the config.
 The scripts that build a task (`train.py`, `play.py`, `evaluate.py`, `sim2sim.py`, `dof_test.py`,
 `export_mjcf.py`, `benchmark.py`, `time_to_walk.py`, `cubebot_study.py`) take `--set KEY=VALUE`, repeatable:
 
-    python scripts/train.py --task=anymal_flat --headless --set rewards.scales.torques=-1e-4 --set algorithm.learning_rate=5e-4
+    python scripts/train.py --task=anymal_flat --headless --set rewards.scales.torques=-1e-4 \\
+        --set algorithm.learning_rate=5e-4
 
 - `KEY` is the field's dotted path as in the tables (`commands.ranges.lin_vel_x`); an entry of a dict-valued
   field is one step more (`control.stiffness.HAA=60`).
