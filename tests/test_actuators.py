@@ -205,15 +205,15 @@ def weighted_mlp(tmp_path):
 def test_mlp_reads_the_last_steps_newest_first_and_zeroes_the_history_of_reset_worlds_only(weighted_mlp):
     act = make_actuator("mlp", drive(1, limit=1e9), 2, CPU, control_cfg(actuator_network=weighted_mlp))
     sim = stand_in(2, 1)
-    errors, speeds = [0.1, 0.2, 0.3], [0.001, 0.002, 0.003]
+    errors, speeds = [0.1, 0.2, 0.3], [0.001, 0.002, 0.003]  # errors q - target (walk-these-ways' sign)
     for e, v in zip(errors, speeds, strict=True):
-        act.target[:] = e
-        set_state(sim, torch.zeros(2, 1), torch.full((2, 1), v))
+        act.target[:] = 0.5
+        set_state(sim, torch.full((2, 1), 0.5 + e), torch.full((2, 1), v))
         act.apply(sim)
     full = 0.3 + 10 * 0.2 + 100 * 0.1 + 1000 * 0.003 + 1e4 * 0.002 + 1e5 * 0.001
     torch.testing.assert_close(sim.ctrl, torch.full((2, 1), full))
     act.reset(torch.tensor([True, False]))
-    act.target[:] = 0.4
+    act.target[:] = -0.4
     set_state(sim, torch.zeros(2, 1), torch.full((2, 1), 0.004))
     act.apply(sim)
     reset_world = 0.4 + 1000 * 0.004

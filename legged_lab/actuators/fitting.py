@@ -64,14 +64,14 @@ class ActuatorLSTM(nn.Module):
 
 
 def errors_and_velocities(log: ActuatorLog) -> tuple[np.ndarray, np.ndarray]:
-    """(position error target - q, velocity), each (T, J): what the actuators feed their networks."""
+    """(position error target - q, velocity), each (T, J): what the "lstm" actuator feeds its network."""
     return log.target - log.q, log.qd
 
 
 def history_inputs(log: ActuatorLog, history: int) -> np.ndarray:
-    """(T, J, 2 H) MLP inputs ``[e_t .. e_t-H+1, v_t .. v_t-H+1]``; steps before a series start are zero, as in the
-    env after a reset."""
-    error, velocity = errors_and_velocities(log)
+    """(T, J, 2 H) MLP inputs ``[e_t .. e_t-H+1, v_t .. v_t-H+1]`` with e = q - target (the "mlp" actuator's, after
+    walk-these-ways); steps before a series start are zero, as in the env after a reset."""
+    error, velocity = log.q - log.target, log.qd
     starts = log.starts()
     # rows since the series of each column started (0 at a start)
     since = np.zeros(starts.shape, dtype=np.int64)

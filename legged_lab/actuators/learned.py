@@ -4,11 +4,13 @@ Both load a TorchScript file (``control.actuator_network``) and drive position t
 network serves every joint: the worlds' joints form its batch.
 
 - "mlp" (walk-these-ways' actuator network): input per joint ``[e_t, e_t-1, ..., e_t-H+1, v_t, ..., v_t-H+1]``,
-  the position errors ``target - q`` and velocities of the last H = ``control.actuator_history`` physics steps,
-  newest first, shape (batch, 2 H); output (batch, 1), the torque.
+  the position errors ``q - target`` (walk-these-ways' sign) and velocities of the last H =
+  ``control.actuator_history`` physics steps, newest first, shape (batch, 2 H); output (batch, 1), the torque.
 - "lstm" (legged_gym's ANYmal C actuator network): ``net(x, (h, c)) -> (torque, (h, c))`` with x = (batch, 1, 2)
-  = (position error, velocity) of this step and h, c = (layers, batch, hidden) the recurrent state of every
-  world's joints, carried from one physics step to the next.
+  = (position error ``target - q``, legged_gym's sign; velocity) of this step and h, c = (layers, batch, hidden)
+  the recurrent state of every world's joints, carried from one physics step to the next.
+
+Each follows its source's conventions, so that their published networks run as they are.
 
 scripts/train_actuator_net.py writes both kinds from a log of a drive (docs/actuator_networks.md). Their state is
 preallocated and updated in place, so that the captured CUDA graph of the env step replays them; ``reset`` zeroes
@@ -116,7 +118,7 @@ class MLPActuator(TorchActuator):
 
     def compute(self, target: torch.Tensor, q: torch.Tensor, qd: torch.Tensor) -> torch.Tensor:
         self._inputs[..., 1:] = self._inputs[..., :-1].clone()
-        self._inputs[..., 0, 0] = target - q
+        self._inputs[..., 0, 0] = q - target
         self._inputs[..., 1, 0] = qd
         with torch.no_grad():
             tau = self.net(self._inputs.view(-1, 2 * self.history))
