@@ -14,6 +14,8 @@ import pytest
 import torch
 from conftest import DEFAULT_POSE, T, close
 
+from legged_lab.utils.math import quat_rotate_inverse
+
 REWARD_TERMS = ["tracking_lin_vel", "tracking_ang_vel", "lin_vel_z", "ang_vel_xy", "orientation", "torques",
                 "dof_acc", "feet_air_time", "collision", "action_rate"]  # the non-zero scales of anymal_flat
 
@@ -298,3 +300,15 @@ def test_non_finite_reward_is_reported_at_the_check_interval(make_anymal):
     env.step(torch.zeros(4, 12))  # step 1: recorded on the device, not yet read
     with pytest.raises(ValueError, match="non-finite rewards or observations"):
         env.step(torch.zeros(4, 12))
+
+
+def test_reset_observes_the_reset_state_not_the_one_before(env):
+    """env.reset() hands out the observation of the worlds as they are after the reset: a base velocity from
+    before it (here 3 m/s sideways) must not leak into the first observation."""
+    env.root_lin_vel_w[:] = T([[0.0, 3.0, 0.0]] * 4)
+    env.root_ang_vel_b[:] = T([[0.0, 0.0, 5.0]] * 4)
+    env._refresh_base_state()
+    obs, _ = env.reset()
+    base_lin_vel = quat_rotate_inverse(env.root_quat, env.root_lin_vel_w)
+    close(obs["policy"][:, 0:3], (base_lin_vel * env.cfg.normalization.obs_scales.lin_vel).tolist())
+    close(obs["policy"][:, 3:6], (env.root_ang_vel_b * env.cfg.normalization.obs_scales.ang_vel).tolist())

@@ -405,6 +405,7 @@ class LeggedRobot(VecEnv):
 
     def _reset_all(self) -> tuple[TensorDict, dict]:
         self.reset_idx(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
+        self._refresh_base_state()  # the observations read the base frame of the new state, as in step()
         self.compute_observations()
         return self.obs_dict, self.extras["log"]
 
