@@ -46,12 +46,7 @@ def play_interactive(env, policy, steps: int | None = None, on_step: Callable[[]
     done, start = 0, time.monotonic()
     obs = _commanded_observations(env, controls.command)
     while viewer.running and (steps is None or done < steps):
-        for key in viewer.pressed():
-            line = controls.handle(key)
-            if line:
-                print(line, flush=True)
-                viewer.status = line
-        viewer.followed, viewer.draw_height_scan = controls.followed, controls.draw_height_scan
+        viewer.handle_keys(controls)
         if controls.reset_requested:
             controls.reset_requested = False
             env.reset()

@@ -35,12 +35,7 @@ class WatchedEnv:
         out = self._env.step(actions)
         viewer, controls = self._viewer, self._controls
         if viewer.running:
-            for key in viewer.pressed():
-                line = controls.handle(key)
-                if line:
-                    print(line, flush=True)
-                    viewer.status = line
-            viewer.followed, viewer.draw_height_scan = controls.followed, controls.draw_height_scan
+            viewer.handle_keys(controls)
             now = time.monotonic()
             if controls.drawing and now >= self._next_frame:
                 object.__setattr__(self, "_next_frame", now + 1.0 / DRAW_HZ)

@@ -93,6 +93,16 @@ class EnvViewer:
             keys.append(self.keys.get())
         return keys
 
+    def handle_keys(self, controls) -> None:
+        """Pass the keys pressed since the last call to ``controls`` (a controls.ViewControls), print and show
+        what each changed, and take over the followed robot and height-scan drawing they set."""
+        for key in self.pressed():
+            line = controls.handle(key)
+            if line:
+                print(line, flush=True)
+                self.status = line
+        self.followed, self.draw_height_scan = controls.followed, controls.draw_height_scan
+
     def draw(self) -> None:
         """Copy the drawn worlds' state from the env and show it."""
         env, m = self.env, self.model
