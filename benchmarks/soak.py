@@ -4,7 +4,7 @@
     python benchmarks/soak.py --task anymal_flat --env_steps 20000 --num_envs 8 --device cpu
 
 Each env step takes actions of +-clip_actions (a random sign per joint and step: the harshest the policy
-can command), with pushes on every 2 s. Every --report_every env steps it prints the unstable resets
+can command; --action_std gives a fresh policy's Gaussian actions instead), with pushes every 2 s. Every --report_every env steps it prints the unstable resets
 so far (worlds reset for a non-finite state, a speed or a penetration out of bounds), the non-finite
 values in the observations and rewards that step() returned (the learner's input: must stay 0) and the
 memory in use (CUDA: torch's allocated and the device's used memory; CPU: the process's resident set, Linux),
@@ -34,7 +34,8 @@ def _memory_mb(device: torch.device) -> dict[str, float]:
     return {"rss_mb": os.sysconf("SC_PAGE_SIZE") * int(Path("/proc/self/statm").read_text().split()[1]) / 2**20}
 
 
-def soak(task: str, env_steps: int, num_envs: int, device: str, overrides: list[str], report_every: int) -> dict:
+def soak(task: str, env_steps: int, num_envs: int, device: str, overrides: list[str], report_every: int,
+         action_std: float | None = None) -> dict:
     """Run one task's soak; returns its reports (one per --report_every env steps) and the totals."""
     pushes = ["domain_rand.push_robots=True", "domain_rand.push_interval_s=2.0"]
     args = SimpleNamespace(device=device, seed=1, headless=True, num_envs=num_envs, set=pushes + list(overrides))
@@ -45,7 +46,10 @@ def soak(task: str, env_steps: int, num_envs: int, device: str, overrides: list[
     report_steps = max(1, report_every // env.num_envs)
     reports, start = [], time.perf_counter()
     for step in range(1, steps + 1):
-        actions = (torch.randint(0, 2, (env.num_envs, env.num_actions), device=dev) * 2 - 1) * limit
+        if action_std is None:
+            actions = (torch.randint(0, 2, (env.num_envs, env.num_actions), device=dev) * 2 - 1) * limit
+        else:
+            actions = (torch.randn(env.num_envs, env.num_actions, device=dev) * action_std).clamp(-limit, limit)
         obs, rewards, _, _ = env.step(actions.float())
         for value in (obs["policy"], obs["critic"], rewards):
             nonfinite += (~torch.isfinite(value)).sum()
@@ -74,13 +78,16 @@ def main() -> None:
     p.add_argument("--env_steps", type=int, default=10_000_000, help="env steps per task (all worlds together)")
     p.add_argument("--num_envs", type=int, default=4096)
     p.add_argument("--report_every", type=int, default=1_000_000, help="env steps between report lines")
+    p.add_argument("--action_std", type=float, default=None,
+                   help="Gaussian actions of this std (like a fresh policy's) instead of the action limits")
     p.add_argument("--device", default=None, help="cpu, cuda or cuda:N (default: cuda when present)")
     p.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE", help="config overrides for every task")
     p.add_argument("--out", type=Path, default=None, help="also write the results as JSON here")
     args = p.parse_args()
     device = args.device or registry.default_device()
     tasks = args.task or registry.task_names()
-    results = run_or_exit(lambda: [soak(t, args.env_steps, args.num_envs, device, args.set, args.report_every)
+    results = run_or_exit(lambda: [soak(t, args.env_steps, args.num_envs, device, args.set, args.report_every,
+                                        args.action_std)
                                    for t in tasks])
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)

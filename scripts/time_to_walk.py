@@ -9,7 +9,8 @@ threshold, the first iteration whose ``Episode_Reward/tracking_lin_vel`` reaches
 term's scale (rsl-rl logs the episode sum per second of episode, so perfect tracking logs the scale), its
 wall time from the start and the env steps taken until then. The set-up time is the one train.py prints
 (from the start of the env build to the first iteration). The JSON (--out) holds every seed's numbers,
-the card, the package versions and the commands.
+the card, the package versions and the commands; a PNG beside it plots every seed's tracking against the
+seconds since its command, with the thresholds.
 """
 
 from __future__ import annotations
@@ -82,9 +83,35 @@ def run_seed(task: str, seed: int, extra: list[str], log_root: Path, thresholds:
     if code != 0 or run_dir is None:
         sys.stdout.write("".join(tail))
         raise SystemExit(f"error: seed {seed}: train.py exited with {code}")
-    result = {"seed": seed, "command": " ".join(command), "setup_s": setup_s, "total_s": total, "run": str(run_dir)}
+    result = {"seed": seed, "command": " ".join(command), "started_at": start, "setup_s": setup_s, "total_s": total,
+              "run": str(run_dir)}
     result.update(first_crossings(run_dir, start, thresholds))
     return result
+
+
+def plot(results: list[dict], thresholds: list[float], title: str, path: Path) -> None:
+    """Each seed's tracking (fraction of the term's scale) against the seconds since its command."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for r in results:
+        run_dir = Path(r["run"])
+        scale = float(json.loads((run_dir / "env_cfg.json").read_text())["rewards"]["scales"]["tracking_lin_vel"])
+        _, values, wall = read_tracking(run_dir)
+        ax.plot(wall - r["started_at"], values / scale, label=f"seed {r['seed']}")
+    for t in thresholds:
+        ax.axhline(t, color="0.5", ls="--", lw=0.8)
+    ax.set_xlabel("seconds since the command")
+    ax.set_ylabel("tracking_lin_vel / its scale")
+    ax.set_ylim(0, 1)
+    ax.set_title(title)
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 def versions() -> dict:
@@ -143,9 +170,11 @@ def main(argv=None) -> None:
         print(row)
     out = args.out or args.log_root / "benchmarks" / f"time_to_walk_{args.task}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"task": args.task, "card": card(args.device), "versions": versions(),
+    device_name = card(args.device)
+    out.write_text(json.dumps({"task": args.task, "card": device_name, "versions": versions(),
                                "thresholds": args.thresholds, "seeds": results}, indent=2))
-    print(f"wrote {out}")
+    plot(results, args.thresholds, f"{args.task} with its defaults, {device_name}", out.with_suffix(".png"))
+    print(f"wrote {out} and {out.with_suffix('.png')}")
 
 
 if __name__ == "__main__":

@@ -184,7 +184,8 @@ def test_a_step_that_cannot_be_captured_is_an_error_naming_the_stage_and_the_swi
     with pytest.raises(GraphCaptureError, match=r"capturing the env step .*--set sim.capture_env_step=False"):
         env.step(actions)
     assert env.cfg.sim.capture_env_step  # the config still says what was asked
+    # The failed capture leaves the process usable: the eager env asked for next draws random numbers and runs.
     eager = _HostReadingRobot(anymal_cfg(16, sim__capture_env_step=False), device="cuda")
     for _ in range(3):
-        eager.step(actions)  # asked for eagerly: it runs
+        eager.step(actions)
     assert eager._step_stage.graph is None

@@ -54,11 +54,20 @@ def capture(fn: Callable[[], Any], stage: str, switch: str | None, device: torch
                 finally:
                     wp.capture_end(device=warp_device)
     except RuntimeError as exc:
+        _release_random_generator(device)
         raise GraphCaptureError(stage, switch, exc) from exc
     finally:
         if gc_was_enabled:
             gc.enable()
     return graph, outputs
+
+
+def _release_random_generator(device: torch.device) -> None:
+    """A capture that fails ends before torch's CUDA generator leaves capture mode, and every later random op
+    on the device would raise ("Offset increment outside graph capture"); a fresh copy of the generator's state
+    (same seed and offset) leaves it usable for the eager env a user builds next."""
+    generator = torch.cuda.default_generators[device.index if device.index is not None else torch.cuda.current_device()]
+    generator.graphsafe_set_state(generator.clone_state())
 
 
 def copy_outputs(outputs: Any) -> Any:
