@@ -89,6 +89,14 @@ def run_seed(task: str, seed: int, extra: list[str], log_root: Path, thresholds:
     return result
 
 
+def tracking_curve(result: dict) -> tuple[np.ndarray, np.ndarray]:
+    """(seconds since the command, tracking as a fraction of its scale) of one seed's run."""
+    run_dir = Path(result["run"])
+    scale = float(json.loads((run_dir / "env_cfg.json").read_text())["rewards"]["scales"]["tracking_lin_vel"])
+    _, values, wall = read_tracking(run_dir)
+    return wall - result["started_at"], values / scale
+
+
 def plot(results: list[dict], thresholds: list[float], title: str, path: Path) -> None:
     """Each seed's tracking (fraction of the term's scale) against the seconds since its command."""
     import matplotlib
@@ -98,10 +106,7 @@ def plot(results: list[dict], thresholds: list[float], title: str, path: Path) -
 
     fig, ax = plt.subplots(figsize=(7, 4))
     for r in results:
-        run_dir = Path(r["run"])
-        scale = float(json.loads((run_dir / "env_cfg.json").read_text())["rewards"]["scales"]["tracking_lin_vel"])
-        _, values, wall = read_tracking(run_dir)
-        ax.plot(wall - r["started_at"], values / scale, label=f"seed {r['seed']}")
+        ax.plot(*tracking_curve(r), label=f"seed {r['seed']}")
     for t in thresholds:
         ax.axhline(t, color="0.5", ls="--", lw=0.8)
     ax.set_xlabel("seconds since the command")

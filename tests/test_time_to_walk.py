@@ -2,25 +2,39 @@
 
 import json
 
+import numpy as np
 from torch.utils.tensorboard import SummaryWriter
 
-from scripts.time_to_walk import first_crossings
+from scripts.time_to_walk import first_crossings, plot, tracking_curve
 
 
-def test_first_crossings_of_a_logged_run(tmp_path):
+def _logged_run(tmp_path, start):
     # A run of 8 envs x 24 steps per iteration whose tracking term (scale 1.5) climbs 0.15 per iteration.
     (tmp_path / "env_cfg.json").write_text(json.dumps({"env": {"num_envs": 8},
                                                        "rewards": {"scales": {"tracking_lin_vel": 1.5}}}))
     (tmp_path / "train_cfg.json").write_text(json.dumps({"runner": {"num_steps_per_env": 24}}))
     writer = SummaryWriter(tmp_path)
-    start = 1000.0
     for it in range(10):
         writer.add_scalar("Episode_Reward/tracking_lin_vel", 0.15 * it, it, walltime=start + 10.0 + 2.0 * it)
     writer.close()
 
+
+def test_first_crossings_of_a_logged_run(tmp_path):
+    start = 1000.0
+    _logged_run(tmp_path, start)
     out = first_crossings(tmp_path, start, [0.65, 0.75, 0.95])
     # fraction 0.1 per iteration: 0.65 -> iteration 7, 0.75 -> iteration 8, 0.95 never.
     assert out["0.65"] == {"iteration": 7, "wall_s": 24.0, "env_steps": 8 * 8 * 24}
     assert out["0.75"]["iteration"] == 8 and out["0.75"]["wall_s"] == 26.0
     assert out["0.95"] is None
     assert out["iterations"] == 10 and abs(out["final_fraction"] - 0.9) < 1e-6
+
+
+def test_the_plot_draws_tracking_against_the_seconds_since_the_command(tmp_path):
+    _logged_run(tmp_path, 1000.0)
+    result = {"seed": 1, "run": str(tmp_path), "started_at": 1000.0}
+    seconds, fraction = tracking_curve(result)
+    np.testing.assert_allclose(seconds, 10.0 + 2.0 * np.arange(10))
+    np.testing.assert_allclose(fraction, 0.1 * np.arange(10), atol=1e-6)
+    plot([result], [0.7], "test", tmp_path / "curve.png")
+    assert (tmp_path / "curve.png").stat().st_size > 1000
