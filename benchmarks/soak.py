@@ -3,12 +3,13 @@
     python benchmarks/soak.py --env_steps 10000000 --num_envs 4096            # every registered task, GPU
     python benchmarks/soak.py --task anymal_flat --env_steps 20000 --num_envs 8 --device cpu
 
-Each env step takes actions of +-clip_actions (a random sign per joint and step: the harshest the policy
-can command; --action_std gives a fresh policy's Gaussian actions instead), with pushes every 2 s. Every --report_every env steps it prints the unstable resets
-so far (worlds reset for a non-finite state, a speed or a penetration out of bounds), the non-finite
-values in the observations and rewards that step() returned (the learner's input: must stay 0) and the
-memory in use (CUDA: torch's allocated and the device's used memory; CPU: the process's resident set, Linux),
-so that a leak shows as a rising column. The last line per task is the verdict; --out writes all as JSON.
+Each env step takes actions of +-clip_actions (a random sign per joint and step: the harshest the policy can
+command; --action_std gives a fresh policy's Gaussian actions instead), with pushes every 2 s. Every
+--report_every env steps it prints the unstable resets so far (worlds reset for a non-finite state, a speed or
+a penetration out of bounds), the non-finite values in the observations and rewards that step() returned (the
+learner's input: must stay 0) and the memory in use (CUDA: torch's allocated and the device's used memory;
+CPU: the process's resident set, Linux), so that a leak shows as a rising column. The last line per task is
+the verdict; --out writes all as JSON.
 """
 
 from __future__ import annotations
