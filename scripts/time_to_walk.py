@@ -8,7 +8,8 @@ timed from just before that process starts. After it ends, the run's tensorboard
 threshold, the first iteration whose ``Episode_Reward/tracking_lin_vel`` reaches that fraction of the
 term's scale (rsl-rl logs the episode sum per second of episode, so perfect tracking logs the scale), its
 wall time from the start and the env steps taken until then. The set-up time is the one train.py prints
-(from the start of the env build to the first iteration). The JSON (--out) holds every seed's numbers,
+(from the start of the env build to the first iteration), after its imports and start-up (Python, torch,
+Warp, MuJoCo Warp; train.py prints both). The JSON (--out) holds every seed's numbers,
 the card, the package versions and the commands; a PNG beside it plots every seed's tracking against the
 seconds since its command, with the thresholds.
 """
@@ -29,7 +30,8 @@ import numpy as np
 
 TAG = "Episode_Reward/tracking_lin_vel"
 TRAIN = Path(__file__).resolve().with_name("train.py")
-SETUP_LINE = re.compile(r"logging to (?P<dir>.+?)\s+\(set-up took (?P<s>[0-9.]+) s\)")
+SETUP_LINE = re.compile(r"logging to (?P<dir>.+?)\s+\(set-up took (?P<s>[0-9.]+) s"
+                        r"(; (?P<imports>[0-9.]+) s of imports and start-up before it)?\)")
 
 
 def read_tracking(run_dir: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -70,12 +72,13 @@ def run_seed(task: str, seed: int, extra: list[str], log_root: Path, thresholds:
                "--run_name", f"time_to_walk_seed{seed}", "--log_root", str(log_root), *extra]
     start = time.time()
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    run_dir, setup_s, tail = None, None, []
+    run_dir, setup_s, imports_s, tail = None, None, None, []
     for line in process.stdout:
         tail = (tail + [line])[-20:]
         match = SETUP_LINE.search(line)
         if match:
             run_dir, setup_s = Path(match["dir"]), float(match["s"])
+            imports_s = float(match["imports"]) if match["imports"] else None
             print(f"  seed {seed}: set-up {setup_s:.1f} s, {time.time() - start:.1f} s after the start; training",
                   flush=True)
     code = process.wait()
@@ -83,8 +86,8 @@ def run_seed(task: str, seed: int, extra: list[str], log_root: Path, thresholds:
     if code != 0 or run_dir is None:
         sys.stdout.write("".join(tail))
         raise SystemExit(f"error: seed {seed}: train.py exited with {code}")
-    result = {"seed": seed, "command": " ".join(command), "started_at": start, "setup_s": setup_s, "total_s": total,
-              "run": str(run_dir)}
+    result = {"seed": seed, "command": " ".join(command), "started_at": start, "imports_s": imports_s,
+              "setup_s": setup_s, "total_s": total, "run": str(run_dir)}
     result.update(first_crossings(run_dir, start, thresholds))
     return result
 
@@ -164,11 +167,12 @@ def main(argv=None) -> None:
         print(f"seed {seed}: python scripts/train.py --task={args.task} --headless --seed {seed}", flush=True)
         results.append(run_seed(args.task, seed, extra, args.log_root, args.thresholds))
 
-    header = f"{'seed':>4} {'set-up s':>9} {'total s':>8} {'final':>6}" + "".join(
+    header = f"{'seed':>4} {'imports s':>9} {'set-up s':>9} {'total s':>8} {'final':>6}" + "".join(
         f" {'to ' + format(t, 'g') + ' s':>9} {'steps':>11}" for t in args.thresholds)
     print(header)
     for r in results:
-        row = f"{r['seed']:>4} {r['setup_s']:>9.1f} {r['total_s']:>8.1f} {r['final_fraction']:>6.3f}"
+        imports = f"{r['imports_s']:>9.1f}" if r["imports_s"] is not None else f"{'-':>9}"
+        row = f"{r['seed']:>4} {imports} {r['setup_s']:>9.1f} {r['total_s']:>8.1f} {r['final_fraction']:>6.3f}"
         for t in args.thresholds:
             hit = r[f"{t:g}"]
             row += f" {hit['wall_s']:>9.1f} {hit['env_steps']:>11,}" if hit else f" {'never':>9} {'':>11}"

@@ -33,6 +33,7 @@ from legged_lab.tasks import registry
 from legged_lab.tasks.runs import TrainingStopped
 from legged_lab.utils import distributed
 from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
+from legged_lab.utils.progress import seconds_since_process_start
 from legged_lab.utils.validation import check_values
 from legged_lab.viewer.training import FIX as VIEWER_FIX
 from legged_lab.viewer.training import watch_training
@@ -57,12 +58,14 @@ def train(args) -> None:
               "a CUDA GPU runs thousands of envs (--device cuda)")
     print(f"task {registry.resolve_name(args.task)}: {env_cfg.env.num_envs} envs on {device}"
           + (f", rank {info.rank} of {info.world_size}" if info.world_size > 1 else ""))
+    imports_s = seconds_since_process_start()  # Python, torch, Warp and MuJoCo Warp loaded, configs resolved
     start = time.time()
     env, _ = registry.make_env(args.task, args, env_cfg=env_cfg, seed=train_cfg.seed)
     runner, train_cfg, log_dir = registry.make_alg_runner(env, args.task, args, train_cfg=train_cfg,
                                                           write_logs=info.is_main)
     if log_dir is not None:
-        print(f"logging to {log_dir}  (set-up took {time.time() - start:.1f} s)")
+        started = f"; {imports_s:.1f} s of imports and start-up before it" if imports_s is not None else ""
+        print(f"logging to {log_dir}  (set-up took {time.time() - start:.1f} s{started})")
     if watching:
         runner.env = watch_training(env)  # the runner steps the env through the viewer
     try:

@@ -1,6 +1,8 @@
 """scripts/time_to_walk.py reads the first iteration at each threshold, its wall time and env steps from a run."""
 
 import json
+import subprocess
+import sys
 
 import numpy as np
 from torch.utils.tensorboard import SummaryWriter
@@ -38,3 +40,11 @@ def test_the_plot_draws_tracking_against_the_seconds_since_the_command(tmp_path)
     np.testing.assert_allclose(fraction, 0.1 * np.arange(10), atol=1e-6)
     plot([result], [0.7], "test", tmp_path / "curve.png")
     assert (tmp_path / "curve.png").stat().st_size > 1000
+
+
+def test_the_process_age_counts_from_the_process_start():
+    # A child that sleeps 1 s before asking: its age covers the sleep and its own imports, no more.
+    code = ("import time; time.sleep(1.0); from legged_lab.utils.progress import seconds_since_process_start; "
+            "print(seconds_since_process_start())")
+    age = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
+    assert 1.0 <= age < 10.0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable
 
@@ -21,3 +22,14 @@ class Progress:
         before, self.done = self.done, self.done + n
         if self.done // self.every > before // self.every or self.done == self.total:
             self.emit(f"{self.label}: {self.done}/{self.total} {self.unit}, {time.perf_counter() - self.start:.0f} s")
+
+
+def seconds_since_process_start() -> float | None:
+    """How long this process has run, imports included (Linux: from /proc; None elsewhere)."""
+    try:
+        uptime = float(open("/proc/uptime").read().split()[0])
+        # Field 22 of /proc/self/stat, counted after the command name (which may hold spaces).
+        start_ticks = int(open("/proc/self/stat").read().rsplit(")", 1)[1].split()[19])
+    except (OSError, ValueError, IndexError):
+        return None
+    return uptime - start_ticks / os.sysconf("SC_CLK_TCK")
