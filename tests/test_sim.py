@@ -365,3 +365,20 @@ def test_unknown_simulator_option_is_one_clear_error():
                        ("terrain.mesh_type", "trimesh")):
         with pytest.raises(ConfigError, match=rf"unknown {key} '{value}'; use one of \["):
             LeggedRobot(anymal_cfg(1, **{key.replace(".", "__"): value}), device="cpu")
+
+
+def test_an_empty_kernel_cache_is_announced_once(tmp_path, monkeypatch, capsys):
+    import warp as wp
+
+    from legged_lab.sim import simulator
+
+    monkeypatch.setattr(simulator, "_compile_notice_given", False)
+    monkeypatch.setattr(wp.config, "kernel_cache_dir", str(tmp_path / "cache"))  # not there yet: empty
+    simulator.announce_compiling()
+    simulator.announce_compiling()
+    assert capsys.readouterr().out.count("compiling Warp's kernels into") == 1
+    monkeypatch.setattr(simulator, "_compile_notice_given", False)
+    (tmp_path / "cache").mkdir()
+    (tmp_path / "cache" / "wp_module_abc").mkdir()  # a filled cache: nothing to say
+    simulator.announce_compiling()
+    assert capsys.readouterr().out == ""

@@ -47,6 +47,21 @@ import mujoco_warp as mjw  # noqa: E402
 
 from legged_lab.sim.options import adapt_to_mujoco_warp  # noqa: E402
 
+_compile_notice_given = False
+
+
+def announce_compiling() -> None:
+    """One line, once per process, when Warp's kernel cache is empty: the next kernel launches compile
+    (about a minute on a GPU), which would otherwise look like a silent hang."""
+    global _compile_notice_given
+    cache = wp.config.kernel_cache_dir
+    if _compile_notice_given or (cache and os.path.isdir(cache) and os.listdir(cache)):
+        return
+    _compile_notice_given = True
+    print(f"compiling Warp's kernels into {cache} (an empty cache: about a minute on a GPU, several on a CPU; "
+          "later runs load them)", flush=True)
+
+
 # Overflows that mean lost contacts or constraints (the solver's iteration cap is not one of them).
 _SERIOUS_OVERFLOW = int(
     mjw.OverflowType.NEFC | mjw.OverflowType.NJMAX_NNZ | mjw.OverflowType.BROADPHASE
@@ -94,6 +109,7 @@ class Simulator:
     def __init__(self, model: mujoco.MjModel, num_worlds: int, sim_cfg, device: str,
                  per_world_fields: tuple[str, ...] = ()) -> None:
         adapt_to_mujoco_warp(model)
+        announce_compiling()
         self.mj_model = model
         self.num_worlds = num_worlds
         self.wp_device = wp.get_device(device)
