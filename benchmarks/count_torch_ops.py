@@ -16,7 +16,8 @@ import sys
 import torch
 from torch.profiler import ProfilerActivity, profile, record_function
 
-from legged_lab.tasks import registry
+from legged_lab import task_registry
+from legged_lab.runs.runner import make_runner
 
 # The parts of an env step the ops are attributed to (innermost wins: resets also refresh observations' inputs).
 PHASES = ("_refresh_base_state", "_post_physics_step_callback", "check_termination", "compute_reward", "reset_idx",
@@ -26,9 +27,9 @@ PHASES = ("_refresh_base_state", "_post_physics_step_callback", "check_terminati
 def count(task: str, steps: int = 10) -> tuple[collections.Counter, collections.Counter]:
     """Top-level aten ops per env.step (physics left out), as a CUDA step runs them: the masked reset every
     step. Returns (ops by name, ops by phase of the step)."""
-    env_cfg, _ = registry.get_cfgs(task)
+    env_cfg, _ = task_registry.get_cfgs(task)
     env_cfg.env.num_envs = 64
-    env, _ = registry.make_env(task, None, env_cfg=env_cfg)
+    env, _ = task_registry.make_env(task, env_cfg=env_cfg)
     env.skip_empty_resets = False  # what a CUDA step does (on the CPU a host check skips empty resets)
     actions = torch.zeros(env.num_envs, env.num_actions)
     for _ in range(3):
@@ -61,11 +62,11 @@ def count(task: str, steps: int = 10) -> tuple[collections.Counter, collections.
 
 def count_update(task: str) -> tuple[collections.Counter, int]:
     """Top-level aten ops of one PPO update (eager), per mini-batch step; and the number of those steps."""
-    env_cfg, train_cfg = registry.get_cfgs(task)
+    env_cfg, train_cfg = task_registry.get_cfgs(task)
     env_cfg.env.num_envs = 64
     train_cfg.algorithm.capture_update = False  # CUDA only; the eager update is what launches one by one
-    env, _ = registry.make_env(task, None, env_cfg=env_cfg)
-    runner, _, _ = registry.make_alg_runner(env, task, train_cfg=train_cfg, write_logs=False)
+    env, _ = task_registry.make_env(task, env_cfg=env_cfg)
+    runner, _, _ = make_runner(env, task, train_cfg=train_cfg, write_logs=False)
     update, profiles = runner.alg.update, []
 
     def profiled_update(*args, **kwargs):

@@ -13,10 +13,11 @@ from __future__ import annotations
 
 import torch
 
+from legged_lab import task_registry
 from legged_lab.envs.cubebot.corner_balance import CornerBalancePD
 from legged_lab.envs.cubebot.cubebot import CubeBot
-from legged_lab.tasks import registry
-from legged_lab.tasks.inference import judged_cfgs, load_trained
+from legged_lab.runs.trained import judged_cfgs, load_trained
+from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import build_parser, fail, parse_args, run_or_exit
 
 
@@ -27,14 +28,15 @@ def main() -> None:
     p.add_argument("--controller", choices=("policy", "pd"), default="policy", help="the run's policy or the PD")
     p.add_argument("--action_noise", type=float, default=0.0, help="std of Gaussian noise added to the actions")
     args = parse_args(p)
-    args.num_envs = args.num_envs or 16
+    options = TaskOptions.from_args(args)
+    options = options.replace(num_envs=options.num_envs or 16)
 
     if args.controller == "policy":
-        trained = run_or_exit(lambda: load_trained(args))
+        trained = run_or_exit(lambda: load_trained(args.task, options))
         env, policy, source = trained.env, trained.policy, trained.checkpoint
     else:  # the same env as the policy's: judged_cfgs is what load_trained builds it from
-        env_cfg, _ = run_or_exit(lambda: judged_cfgs(args))
-        env, _ = run_or_exit(lambda: registry.make_env(args.task, args, env_cfg=env_cfg))
+        env_cfg, _ = run_or_exit(lambda: judged_cfgs(args.task, options))
+        env, _ = run_or_exit(lambda: task_registry.make_env(args.task, options, env_cfg=env_cfg))
         source = "CornerBalancePD"
     if not isinstance(env, CubeBot):
         fail(f"task {args.task} is not a CubeBot task")

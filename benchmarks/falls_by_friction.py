@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import torch
 
-from legged_lab.tasks.inference import load_trained
+from legged_lab.runs.trained import load_trained
+from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import build_parser, fail, parse_args, run_or_exit
 
 BINS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5)
@@ -23,8 +24,9 @@ def main() -> None:
     p = build_parser(__doc__.splitlines()[0])
     p.add_argument("--steps", type=int, default=400, help="control steps to run")
     args = parse_args(p)
-    args.num_envs = args.num_envs or 256
-    trained = run_or_exit(lambda: load_trained(args, keep_training_aids=True))
+    options = TaskOptions.from_args(args)
+    options = options.replace(num_envs=options.num_envs or 256)
+    trained = run_or_exit(lambda: load_trained(args.task, options, keep_training_aids=True))
     env, policy = trained.env, trained.policy
     if not env.cfg.domain_rand.randomize_friction:
         fail(f"task {args.task} does not randomize friction (domain_rand.randomize_friction)")

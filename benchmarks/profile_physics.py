@@ -18,11 +18,11 @@ import json
 import re
 import sys
 from pathlib import Path
-from types import SimpleNamespace
 
 import torch
 
-from legged_lab.tasks import registry
+from legged_lab import task_registry
+from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import fail, run_or_exit
 
 # Warp names a kernel's CUDA function "<key>_<hash>_cuda_kernel_forward"; a kernel made by a factory
@@ -55,8 +55,7 @@ def kernel_name(cuda_name: str) -> str | None:
 def profile_physics(task: str, num_envs: int, steps: int, overrides: list[str], warmup_steps: int = 50) -> dict:
     from torch.profiler import ProfilerActivity, profile
 
-    env, _ = registry.make_env(task, SimpleNamespace(device="cuda", seed=1, headless=True, num_envs=num_envs,
-                                                     set=list(overrides)))
+    env, _ = task_registry.make_env(task, TaskOptions(device="cuda", seed=1, num_envs=num_envs, overrides=overrides))
     env.reset()
     actions = torch.empty(env.num_envs, env.num_actions, device=env.device)
     for _ in range(warmup_steps):  # a training-like mix of states: some robots standing, some fallen

@@ -13,17 +13,16 @@ moves the policy.
 from __future__ import annotations
 
 import argparse
-from types import SimpleNamespace
 
 import torch
 
-from legged_lab.tasks import registry
+from legged_lab import task_registry
+from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import run_or_exit
 
 
 def reward_signal(task: str, std: float, steps: int, num_envs: int, overrides: list[str], seed: int = 0) -> dict:
-    env, _ = registry.make_env(task, SimpleNamespace(device="cpu", seed=seed, headless=True, num_envs=num_envs,
-                                                     set=list(overrides)))
+    env, _ = task_registry.make_env(task, TaskOptions(device="cpu", seed=seed, num_envs=num_envs, overrides=overrides))
     generator = torch.Generator().manual_seed(seed)
     zero = 0
     term_sums = {name: 0.0 for name in env.step_rewards}

@@ -18,11 +18,11 @@ import json
 import os
 import time
 from pathlib import Path
-from types import SimpleNamespace
 
 import torch
 
-from legged_lab.tasks import registry
+from legged_lab import task_registry
+from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import run_or_exit
 
 
@@ -37,8 +37,8 @@ def _memory_mb(device: torch.device) -> dict[str, float]:
 def soak(task: str, env_steps: int, num_envs: int, device: str, overrides: list[str], report_every: int) -> dict:
     """Run one task's soak; returns its reports (one per --report_every env steps) and the totals."""
     pushes = ["domain_rand.push_robots=True", "domain_rand.push_interval_s=2.0"]
-    args = SimpleNamespace(device=device, seed=1, headless=True, num_envs=num_envs, set=pushes + list(overrides))
-    env, _ = registry.make_env(task, args)
+    options = TaskOptions(device=device, seed=1, num_envs=num_envs, overrides=pushes + list(overrides))
+    env, _ = task_registry.make_env(task, options)
     dev, limit = env.device, float(env.cfg.normalization.clip_actions)
     nonfinite = torch.zeros((), dtype=torch.long, device=dev)  # summed on the device: no sync per step
     steps = max(1, env_steps // env.num_envs)
@@ -78,8 +78,8 @@ def main() -> None:
     p.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE", help="config overrides for every task")
     p.add_argument("--out", type=Path, default=None, help="also write the results as JSON here")
     args = p.parse_args()
-    device = args.device or registry.default_device()
-    tasks = args.task or registry.task_names()
+    device = args.device or task_registry.default_device()
+    tasks = args.task or task_registry.task_names()
     results = run_or_exit(lambda: [soak(t, args.env_steps, args.num_envs, device, args.set, args.report_every)
                                    for t in tasks])
     if args.out:

@@ -2,7 +2,7 @@
 
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.envs.base.legged_robot_config import LeggedRobotCfg, LeggedRobotCfgPPO
-from legged_lab.tasks.registry import register
+from legged_lab.task_registry import register
 
 
 class A1RoughCfg(LeggedRobotCfg):

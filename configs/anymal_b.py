@@ -3,7 +3,7 @@ its flat-ground variant anymal_b_flat, ANYmal C's flat task with ANYmal B's desc
 
 from legged_lab.configs.anymal_c import AnymalCFlatCfg, AnymalCFlatCfgPPO, AnymalCRoughCfg, AnymalCRoughCfgPPO
 from legged_lab.envs.base.legged_robot import LeggedRobot
-from legged_lab.tasks.registry import register
+from legged_lab.task_registry import register
 
 
 class AnymalBRoughCfg(AnymalCRoughCfg):

@@ -3,7 +3,7 @@ its flat-ground variant cassie_flat."""
 
 from legged_lab.envs.base.legged_robot_config import LeggedRobotCfg, LeggedRobotCfgPPO
 from legged_lab.envs.cassie.cassie import Cassie
-from legged_lab.tasks.registry import register
+from legged_lab.task_registry import register
 
 
 class CassieRoughCfg(LeggedRobotCfg):

@@ -8,7 +8,7 @@ tasks ``cubebot_penalty_<m>`` for m in 0, 0.1, 0.5, 1.0. See README, "CubeBot pe
 
 from legged_lab.envs.base.legged_robot_config import LeggedRobotCfg, LeggedRobotCfgPPO
 from legged_lab.envs.cubebot.cubebot import CubeBot
-from legged_lab.tasks.registry import register
+from legged_lab.task_registry import register
 
 PENALTY_MULTIPLIERS = (0.0, 0.1, 0.5, 1.0)
 

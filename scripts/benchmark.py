@@ -29,14 +29,15 @@ import subprocess
 import time
 from datetime import datetime
 from pathlib import Path
-from types import SimpleNamespace
 
 import mujoco
 import mujoco_warp as mjw
 import torch
 import warp as wp
 
-from legged_lab.tasks import registry
+from legged_lab import task_registry
+from legged_lab.runs.runner import make_runner
+from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import run_or_exit
 from legged_lab.utils.cuda_graph import CapturedStage
 from legged_lab.utils.plots import pyplot
@@ -101,11 +102,6 @@ def kernel_time_split(fn, steps: int, prefix: str = "") -> dict:
             f"{prefix}torch_kernels": launches / steps, f"{prefix}profiled_wall_ms": wall_s / steps * 1e3}
 
 
-def _run_args(num_envs: int, device: str, overrides: list[str]) -> SimpleNamespace:
-    """The command-line flags registry.make_env and make_alg_runner read: worlds, device, --set."""
-    return SimpleNamespace(device=device, seed=None, headless=True, num_envs=num_envs, set=list(overrides))
-
-
 def _random_step(env, unstable: torch.Tensor):
     actions = torch.empty(env.num_envs, env.num_actions, device=env.device)
 
@@ -131,8 +127,8 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
     warp_before = wp.get_mempool_used_mem_current(device) if cuda else 0
     torch_before = torch.cuda.memory_allocated(dev) if cuda else 0
     t0 = time.perf_counter()
-    args = _run_args(num_envs, device, overrides)
-    env, _ = registry.make_env(task, args)
+    options = TaskOptions(device=device, num_envs=num_envs, overrides=overrides)
+    env, _ = task_registry.make_env(task, options)
     setup_s = time.perf_counter() - t0
     _sync(dev)
 
@@ -161,7 +157,7 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
         "env_step_ms": env_step_s * 1e3, "env_memory_bytes_per_world": env_bytes / num_envs,
     })
     if "rollout" in stages or "train" in stages:
-        runner, train_cfg, _ = registry.make_alg_runner(env, task, args, write_logs=False)
+        runner, train_cfg, _ = make_runner(env, task, options, write_logs=False)
         obs = env.get_observations()
         state = {"obs": obs}
 
@@ -196,8 +192,8 @@ def profile_one(task: str, num_envs: int, device: str, steps: int, overrides: li
     """Kernel-time split of an env step and of one PPO update, on an env of its own. main() runs these
     after every timed run, because timings taken after a profile in the same process read 1-3 % below
     standalone ones."""
-    args = _run_args(num_envs, device, overrides)
-    env, _ = registry.make_env(task, args)
+    options = TaskOptions(device=device, num_envs=num_envs, overrides=overrides)
+    env, _ = task_registry.make_env(task, options)
     env.reset()
     random_step = _random_step(env, torch.zeros((), device=env.device))
     random_step()
@@ -205,7 +201,7 @@ def profile_one(task: str, num_envs: int, device: str, steps: int, overrides: li
     try:
         result.update(kernel_time_split(random_step, min(steps, 50)))
         if update:  # the PPO update alone, on one rollout's data (the policy it changes is discarded)
-            runner, _, _ = registry.make_alg_runner(env, task, args, write_logs=False)
+            runner, _, _ = make_runner(env, task, options, write_logs=False)
             runner.learn(1)
             result.update(kernel_time_split(runner.alg.update, 2, prefix="update_"))
     except RuntimeError as exc:  # e.g. no profiling rights on the GPU (CUPTI)
@@ -250,7 +246,7 @@ def main() -> None:
     p.add_argument("--out", default=str(DEFAULT_OUT), help="folder for the JSON and PNG (default: %(default)s)")
     args = p.parse_args()
     stages = tuple(s for s in STAGES if s in args.stages)
-    device = args.device or registry.default_device()
+    device = args.device or task_registry.default_device()
     if device.startswith("cuda"):
         card = torch.cuda.get_device_name(torch.device(device))
     else:

@@ -18,8 +18,8 @@ import sys
 import time
 from pathlib import Path
 
+from legged_lab import task_registry
 from legged_lab.configs.cubebot import PENALTY_MULTIPLIERS
-from legged_lab.tasks import registry
 from legged_lab.utils.cli import run_or_exit
 from legged_lab.utils.config import apply_overrides
 
@@ -32,7 +32,7 @@ def _task(m: float) -> str:
 
 def _check_overrides(overrides: list[str]) -> None:
     """A mistyped --set fails here, in one line, before four trainings start."""
-    env_cfg, train_cfg = registry.get_cfgs(_task(PENALTY_MULTIPLIERS[0]))
+    env_cfg, train_cfg = task_registry.get_cfgs(_task(PENALTY_MULTIPLIERS[0]))
     apply_overrides(env_cfg, train_cfg, list(overrides))
 
 

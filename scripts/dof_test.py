@@ -19,19 +19,20 @@ select_gl_backend()  # before mujoco is imported
 
 from pathlib import Path  # noqa: E402
 
-from legged_lab.tasks import registry  # noqa: E402
+from legged_lab import task_registry  # noqa: E402
+from legged_lab.runs.folders import DEFAULT_LOG_ROOT  # noqa: E402
+from legged_lab.task_registry import TaskOptions  # noqa: E402
 from legged_lab.tools.dof_test import format_table, run_dof_test  # noqa: E402
 from legged_lab.utils.cli import build_parser, fail, parse_args, run_or_exit  # noqa: E402
 
 
 def dof_test(args) -> dict:
-    task = registry.resolve_name(args.task)
-    env_cfg, train_cfg = registry.get_cfgs(task)
-    registry.update_cfgs_from_args(env_cfg, train_cfg, args)  # --set overrides (e.g. a gain) apply
-    device = args.device or registry.default_device()
-    output = Path(args.output) if args.output else Path(args.log_root or registry.DEFAULT_LOG_ROOT) / "dof_test" / task
-    result = run_dof_test(env_cfg, device=device, seconds_per_joint=args.seconds_per_joint, output=output,
-                          video=args.video, name=task)
+    task = task_registry.resolve_name(args.task)
+    options = TaskOptions.from_args(args)
+    env_cfg, _ = task_registry.get_cfgs(task, options)  # --set overrides (e.g. a gain) apply
+    output = Path(args.output) if args.output else Path(args.log_root or DEFAULT_LOG_ROOT) / "dof_test" / task
+    result = run_dof_test(env_cfg, device=options.resolved_device, seconds_per_joint=args.seconds_per_joint,
+                          output=output, video=args.video, name=task)
     print(format_table(result))
     for note in result["notes"]:
         print(f"note: {note}")

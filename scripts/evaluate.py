@@ -9,14 +9,16 @@ needs no --config_file: the run recorded that file.
 
 from __future__ import annotations
 
-from legged_lab.tasks.evaluation import evaluate_policy, format_table, summarize, write_results
-from legged_lab.tasks.inference import load_trained
+from legged_lab.runs.evaluation import evaluate_policy, format_table, summarize, write_results
+from legged_lab.runs.trained import load_trained
+from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
 
 
 def evaluate(args) -> list[dict]:
     num_envs = args.num_envs or min(args.episodes, 1000)
-    trained = load_trained(args, prepare_env_cfg=lambda cfg: setattr(cfg.env, "num_envs", num_envs))
+    trained = load_trained(args.task, TaskOptions.from_args(args),
+                           prepare_env_cfg=lambda cfg: setattr(cfg.env, "num_envs", num_envs))
     per_episode = evaluate_policy(trained.env, trained.policy, args.episodes,
                                   progress=lambda line: print(line, flush=True))
     rows = summarize(per_episode)

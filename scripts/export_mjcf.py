@@ -12,18 +12,19 @@ velocity-controlled task), forces clipped to the effort limits, so that the mode
 
 from __future__ import annotations
 
+from legged_lab import task_registry
 from legged_lab.deploy.scene import KEYFRAME, write_scene
-from legged_lab.tasks import registry
+from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
 
 
 def export(args) -> None:
-    env_cfg, train_cfg = registry.get_cfgs(args.task)
-    registry.update_cfgs_from_args(env_cfg, train_cfg, args)
+    options = TaskOptions.from_args(args)
+    options = options.replace(device=options.device or "cpu")
+    env_cfg, train_cfg = task_registry.get_cfgs(args.task, options)
     env_cfg.env.num_envs = 1  # the env resolves the joint tables (default angles, gains, limits)
-    args.device = args.device or "cpu"
-    env, _ = registry.make_env(args.task, args, env_cfg=env_cfg, seed=train_cfg.seed)
-    path = write_scene(env, args.output or f"{registry.resolve_name(args.task)}.xml",
+    env, _ = task_registry.make_env(args.task, options, env_cfg=env_cfg, seed=train_cfg.seed)
+    path = write_scene(env, args.output or f"{task_registry.resolve_name(args.task)}.xml",
                        "pd" if args.position_actuators else "motor")
     m = env.mj_model
     kind = "PD actuators" if args.position_actuators else "torque motors"

@@ -21,9 +21,10 @@ select_gl_backend()  # before mujoco is imported
 
 import torch  # noqa: E402
 
+from legged_lab import task_registry  # noqa: E402
 from legged_lab.deploy.bundle import export_bundle  # noqa: E402
-from legged_lab.tasks import registry  # noqa: E402
-from legged_lab.tasks.inference import load_trained  # noqa: E402
+from legged_lab.runs.trained import load_trained  # noqa: E402
+from legged_lab.task_registry import TaskOptions  # noqa: E402
 from legged_lab.utils.cli import build_parser, parse_args, run_or_exit  # noqa: E402
 from legged_lab.utils.config import ConfigError  # noqa: E402
 from legged_lab.utils.plots import plot_traces  # noqa: E402
@@ -87,12 +88,13 @@ def record_headless(env, policy, steps: int, record_video: bool, traces: TraceRe
 def play(args) -> None:
     if not args.headless:
         require_display(VIEWER_FIX)  # before anything is built
-    trained = load_trained(args, prepare_env_cfg=lambda cfg: prepare_play_cfg(cfg, args.num_envs))
+    trained = load_trained(args.task, TaskOptions.from_args(args),
+                           prepare_env_cfg=lambda cfg: prepare_play_cfg(cfg, args.num_envs))
     env, runner, policy = trained.env, trained.runner, trained.policy
     it = trained.checkpoint.stem.split("_")[1]
     out = trained.run_dir
     runner.export_policy_to_jit(str(out / "exported"), "policy.pt")
-    export_bundle(env, policy, out / "exported", registry.resolve_name(args.task), trained.checkpoint)
+    export_bundle(env, policy, out / "exported", task_registry.resolve_name(args.task), trained.checkpoint)
     print(f"exported the policy bundle to {out / 'exported'} (policy.onnx, policy.json, robot.xml; policy.pt)")
 
     traces = TraceRecorder(env)

@@ -21,14 +21,15 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from legged_lab import task_registry
 from legged_lab.actuators import ACTUATORS
 from legged_lab.actuators.excitation import excitation
 from legged_lab.actuators.figures import plot_joint_positions
 from legged_lab.actuators.fitting import rms
 from legged_lab.actuators.log import ActuatorLog
 from legged_lab.actuators.recording import ActuatorRecorder
-from legged_lab.tasks import registry
-from legged_lab.tasks.inference import load_trained
+from legged_lab.runs.trained import load_trained
+from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import build_parser, fail, parse_args, run_or_exit
 from legged_lab.utils.progress import Progress
 
@@ -44,13 +45,13 @@ def prepare(env_cfg, args) -> None:
 
 def build_env(args):
     """(env, policy or None): the task's env with the recording's settings, and the run's policy if asked."""
+    options = TaskOptions.from_args(args)
     if args.load_run is not None:
-        trained = load_trained(args, prepare_env_cfg=lambda cfg: prepare(cfg, args))
+        trained = load_trained(args.task, options, prepare_env_cfg=lambda cfg: prepare(cfg, args))
         return trained.env, trained.policy
-    env_cfg, train_cfg = registry.get_cfgs(args.task)
-    registry.update_cfgs_from_args(env_cfg, train_cfg, args)
+    env_cfg, train_cfg = task_registry.get_cfgs(args.task, options)
     prepare(env_cfg, args)
-    env, _ = registry.make_env(args.task, args, env_cfg=env_cfg, seed=train_cfg.seed)
+    env, _ = task_registry.make_env(args.task, options, env_cfg=env_cfg, seed=train_cfg.seed)
     return env, None
 
 

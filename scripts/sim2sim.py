@@ -12,11 +12,12 @@ See docs/deploy.md.
 
 from __future__ import annotations
 
+from legged_lab import task_registry
 from legged_lab.deploy import sim2sim
 from legged_lab.deploy.bundle import export_bundle, load_bundle
 from legged_lab.deploy.mujoco_robot import Perturbation
-from legged_lab.tasks import registry
-from legged_lab.tasks.inference import load_trained
+from legged_lab.runs.trained import load_trained
+from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
 from legged_lab.utils.errors import UserError
 
@@ -32,9 +33,8 @@ def run(args) -> None:
         duration["s"] = sim2sim.script_duration(env_cfg, args.segment_s)
         sim2sim.prepare_env_cfg(env_cfg, duration["s"])
 
-    args.num_envs = 1
-    trained = load_trained(args, prepare_env_cfg=prepare)
-    task = registry.resolve_name(args.task)
+    trained = load_trained(args.task, TaskOptions.from_args(args).replace(num_envs=1), prepare_env_cfg=prepare)
+    task = task_registry.resolve_name(args.task)
     folder = export_bundle(trained.env, trained.policy, trained.run_dir / "exported", task, trained.checkpoint)
     print(f"exported the bundle to {folder}")
     perturbation = Perturbation(friction=args.friction, added_mass=args.added_mass, latency=args.latency,

@@ -7,7 +7,8 @@ type and difficulty level.
 
 from __future__ import annotations
 
-from legged_lab.tasks import registry
+from legged_lab import task_registry
+from legged_lab.task_registry import TaskOptions
 from legged_lab.terrains import generate_terrain
 from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
 from legged_lab.utils.config import ConfigError
@@ -15,16 +16,15 @@ from legged_lab.utils.plots import plot_terrain
 
 
 def write_image(args) -> None:
-    env_cfg, train_cfg = registry.get_cfgs(args.task)
-    registry.update_cfgs_from_args(env_cfg, train_cfg, args)
+    env_cfg, _ = task_registry.get_cfgs(args.task, TaskOptions.from_args(args))
     t = env_cfg.terrain
     if t.mesh_type != "heightfield":
         raise ConfigError(f"task {args.task} has terrain.mesh_type={t.mesh_type!r}, no terrain to draw: pick a task "
                           "with a heightfield (anymal_rough), or add --set terrain.mesh_type=heightfield")
     terrain = generate_terrain(t)
-    title = (f"{registry.resolve_name(args.task)}: {t.num_rows} levels x {t.num_cols} columns of "
+    title = (f"{task_registry.resolve_name(args.task)}: {t.num_rows} levels x {t.num_cols} columns of "
              f"{t.terrain_length:g} x {t.terrain_width:g} m tiles")
-    path = plot_terrain(terrain, args.output or f"terrain_{registry.resolve_name(args.task)}.png", title)
+    path = plot_terrain(terrain, args.output or f"terrain_{task_registry.resolve_name(args.task)}.png", title)
     print(f"wrote {path}")
 
 

@@ -6,10 +6,9 @@
 Each seed runs ``scripts/train.py --task=<task> --headless --seed N`` in a fresh process, as a user would,
 timed from just before that process starts. After it ends, the run's tensorboard events give, for every
 threshold, the first iteration whose ``Episode_Reward/tracking_lin_vel`` reaches that fraction of the
-term's scale (rsl-rl logs the episode sum per second of episode, so perfect tracking logs the scale), its
-wall time from the start and the env steps taken until then. The set-up time is the one train.py prints
-(from the start of the env build to the first iteration). The JSON (--out) holds every seed's numbers,
-the card, the package versions and the commands.
+term's scale (legged_lab.runs.time_to_walk), its wall time from the start and the env steps taken until
+then. The set-up time is the one train.py prints (from the start of the env build to the first iteration).
+The JSON (--out) holds every seed's numbers, the card, the package versions and the commands.
 """
 
 from __future__ import annotations
@@ -24,44 +23,11 @@ import time
 from importlib import metadata
 from pathlib import Path
 
-import numpy as np
+from legged_lab.runs.time_to_walk import first_crossings
+from legged_lab.utils.cli import run_or_exit
 
-TAG = "Episode_Reward/tracking_lin_vel"
 TRAIN = Path(__file__).resolve().with_name("train.py")
 SETUP_LINE = re.compile(r"logging to (?P<dir>.+?)\s+\(set-up took (?P<s>[0-9.]+) s\)")
-
-
-def read_tracking(run_dir: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(iterations, values, wall times) of the run's tracking term, from its tensorboard events."""
-    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
-
-    acc = EventAccumulator(str(run_dir), size_guidance={"scalars": 0})
-    acc.Reload()
-    if TAG not in acc.Tags().get("scalars", []):
-        raise SystemExit(f"error: {run_dir} logged no {TAG}: time_to_walk needs a velocity-tracking task")
-    events = acc.Scalars(TAG)
-    return (np.array([e.step for e in events]), np.array([e.value for e in events]),
-            np.array([e.wall_time for e in events]))
-
-
-def first_crossings(run_dir: Path, start: float, thresholds: list[float]) -> dict:
-    """For each threshold: the first iteration at or above it, its wall time from ``start`` and env steps."""
-    env_cfg = json.loads((run_dir / "env_cfg.json").read_text())
-    train_cfg = json.loads((run_dir / "train_cfg.json").read_text())
-    scale = float(env_cfg["rewards"]["scales"]["tracking_lin_vel"])
-    steps_per_iteration = int(env_cfg["env"]["num_envs"]) * int(train_cfg["runner"]["num_steps_per_env"])
-    iterations, values, wall = read_tracking(run_dir)
-    fraction = values / scale
-    out = {"final_fraction": float(fraction[-1]), "iterations": int(iterations[-1]) + 1}
-    for threshold in thresholds:
-        hit = np.nonzero(fraction >= threshold)[0]
-        if len(hit):
-            i = hit[0]
-            out[f"{threshold:g}"] = {"iteration": int(iterations[i]), "wall_s": float(wall[i] - start),
-                                     "env_steps": (int(iterations[i]) + 1) * steps_per_iteration}
-        else:
-            out[f"{threshold:g}"] = None
-    return out
 
 
 def run_seed(task: str, seed: int, extra: list[str], log_root: Path, thresholds: list[float]) -> dict:
@@ -83,7 +49,7 @@ def run_seed(task: str, seed: int, extra: list[str], log_root: Path, thresholds:
         sys.stdout.write("".join(tail))
         raise SystemExit(f"error: seed {seed}: train.py exited with {code}")
     result = {"seed": seed, "command": " ".join(command), "setup_s": setup_s, "total_s": total, "run": str(run_dir)}
-    result.update(first_crossings(run_dir, start, thresholds))
+    result.update(run_or_exit(lambda: first_crossings(run_dir, start, thresholds)))
     return result
 
 

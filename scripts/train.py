@@ -28,9 +28,11 @@ import argparse
 import sys
 import time
 
+from legged_lab import task_registry
 from legged_lab.envs.base.legged_robot_config import TRAIN_RULES
-from legged_lab.tasks import registry
-from legged_lab.tasks.runs import TrainingStopped
+from legged_lab.runs.folders import load_task_file_of_run
+from legged_lab.runs.runner import TrainingStopped, make_runner
+from legged_lab.task_registry import TaskOptions
 from legged_lab.utils import distributed
 from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
 from legged_lab.utils.validation import check_values
@@ -39,28 +41,25 @@ from legged_lab.viewer.training import watch_training
 from legged_lab.viewer.window import require_display
 
 
-def train(args) -> None:
-    if args.resume:  # a task registered by a user's file that the run recorded
-        registry.load_task_file_of_run(args.task, args.log_root, args.experiment_name, args.load_run)
-    env_cfg, train_cfg = registry.get_cfgs(args.task)
-    info = distributed.rank_info() if args.distributed else distributed.RankInfo()
-    registry.update_cfgs_from_args(env_cfg, train_cfg, args)  # --seed and --set train.seed=N alike
+def train(task: str, options: TaskOptions, headless: bool = True, multi_gpu: bool = False) -> None:
+    if options.resume:  # a task registered by a user's file that the run recorded
+        load_task_file_of_run(task, options)
+    info = distributed.rank_info() if multi_gpu else distributed.RankInfo()
+    env_cfg, train_cfg = task_registry.get_cfgs(task, options)  # --seed and --set train.seed=N alike
     check_values(train_cfg, TRAIN_RULES)  # before the env is built: a bad --max_iterations fails at once
-    distributed.configure(args, train_cfg, info)
-    watching = not args.headless and info.is_main
+    options = distributed.configure(options, train_cfg, info)
+    watching = not headless and info.is_main
     if watching:
         require_display(VIEWER_FIX)  # before anything is built
-    device = args.device or registry.default_device()
-    args.device = device
-    if device == "cpu":
+    options = options.replace(device=options.resolved_device)
+    if options.device == "cpu":
         print(f"note: training on the CPU with {env_cfg.env.num_envs} envs: correct but slow; "
               "a CUDA GPU runs thousands of envs (--device cuda)")
-    print(f"task {registry.resolve_name(args.task)}: {env_cfg.env.num_envs} envs on {device}"
+    print(f"task {task_registry.resolve_name(task)}: {env_cfg.env.num_envs} envs on {options.device}"
           + (f", rank {info.rank} of {info.world_size}" if info.world_size > 1 else ""))
     start = time.time()
-    env, _ = registry.make_env(args.task, args, env_cfg=env_cfg, seed=train_cfg.seed)
-    runner, train_cfg, log_dir = registry.make_alg_runner(env, args.task, args, train_cfg=train_cfg,
-                                                          write_logs=info.is_main)
+    env, _ = task_registry.make_env(task, options, env_cfg=env_cfg, seed=train_cfg.seed)
+    runner, train_cfg, log_dir = make_runner(env, task, options, train_cfg=train_cfg, write_logs=info.is_main)
     if log_dir is not None:
         print(f"logging to {log_dir}  (set-up took {time.time() - start:.1f} s)")
     if watching:
@@ -81,7 +80,7 @@ def main(argv=None) -> None:
     parser.add_argument("--distributed", action="store_true", help="multi-GPU training under torchrun")
     args = parse_args(parser, argv)
     try:
-        run_or_exit(lambda: train(args))
+        run_or_exit(lambda: train(args.task, TaskOptions.from_args(args), args.headless, args.distributed))
     except KeyboardInterrupt:  # before training began: nothing to save
         print("interrupted before training began; no checkpoint saved", file=sys.stderr)
         sys.exit(130)

@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 import torch
 
+from legged_lab import task_registry
 from legged_lab.envs.base.legged_robot import LeggedRobot
-from legged_lab.tasks import registry
 from legged_lab.utils.config import set_by_path
 
 # anymal_flat's default joint angles in the compiled joint order (LF, RF, LH, RH x HAA, HFE, KFE).
@@ -54,7 +54,7 @@ def anymal_cfg(num_envs: int = 4, **overrides):
 
     ``overrides`` are config paths with ``__`` for ``.``: ``control__decimation=1``.
     """
-    env_cfg, _ = registry.get_cfgs("anymal_flat")
+    env_cfg, _ = task_registry.get_cfgs("anymal_flat")
     env_cfg.env.num_envs = num_envs
     make_deterministic(env_cfg)
     for key, value in overrides.items():

@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 from rsl_rl.utils import resolve_callable
 
+from legged_lab import task_registry
 from legged_lab.envs.base.legged_robot_config import LeggedRobotCfg, LeggedRobotCfgPPO, train_cfg_to_rsl_rl
-from legged_lab.tasks import registry
 from legged_lab.utils import config_docs
 from legged_lab.utils.config_docs import MISSING, field_comment, leaves, task_comment, value_at
 
@@ -52,7 +52,7 @@ def test_check_flag_fails_in_one_line_on_a_stale_page(tmp_path, monkeypatch, cap
 
 def test_page_lists_every_task_and_the_added_fields():
     page = config_docs.DOC_PATH.read_text()
-    for name in registry.task_names():
+    for name in task_registry.task_names():
         assert f"`{name}`" in page
     for path in ("init_state.corner_start_fraction", "asset.reward_corner", "rewards.scales.wheel_speed",
                  "normalization.obs_scales.root_pos", "actor.distribution_cfg.init_std", "commands.ranges.heading"):
@@ -63,7 +63,7 @@ def test_comments_are_read_from_the_source():
     assert field_comment(LeggedRobotCfg.sim, "dt") == "s, physics time step"
     # a comment line above the field, and a field inherited from the base
     assert "_obs_<name> methods" in field_comment(LeggedRobotCfg.observations, "policy")
-    env_cfg, _ = registry.get_cfgs("anymal_rough")
+    env_cfg, _ = task_registry.get_cfgs("anymal_rough")
     assert field_comment(type(env_cfg.control), "decimation").startswith("legged_gym's ANYmal value")
     assert config_docs.section_comment(LeggedRobotCfg.rewards.scales).startswith("weight of each _reward_<name>")
 
@@ -82,8 +82,8 @@ def test_every_field_has_a_description():
     missing = [f"base: {path}" for cfg in (LeggedRobotCfg(), LeggedRobotCfgPPO())
                for path, section, _value, name in leaves(cfg) if not field_comment(type(section), name)]
     bases = (LeggedRobotCfg(), LeggedRobotCfgPPO())
-    for task in registry.task_names():
-        for cfg, base in zip(registry.get_cfgs(task), bases, strict=True):
+    for task in task_registry.task_names():
+        for cfg, base in zip(task_registry.get_cfgs(task), bases, strict=True):
             for path, section, value, name in leaves(cfg):
                 added = value_at(base, path) is MISSING
                 if added and not task_comment(section, name, value, type(cfg).__module__, path):
@@ -174,7 +174,7 @@ def unread_fields(cfgs: list[tuple[object, object]]) -> list[str]:
 
 
 def test_every_config_field_is_read_by_something():
-    unread = unread_fields([registry.get_cfgs(task) for task in registry.task_names()])
+    unread = unread_fields([task_registry.get_cfgs(task) for task in task_registry.task_names()])
     assert not unread, "config fields that nothing reads (remove them, or use them):\n" + "\n".join(unread)
 
 

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 import torch
 
+from legged_lab import task_registry
 from legged_lab.envs.cubebot.corner_balance import CornerBalancePD
 from legged_lab.envs.cubebot.cubebot import CubeBot
-from legged_lab.tasks import registry
-from legged_lab.tasks.evaluation import evaluate_policy
+from legged_lab.runs.evaluation import evaluate_policy
 from legged_lab.utils.math import quat_rotate
 
 HALF = 0.15  # half the 0.3 m edge: corner centres and wheel anchors sit at +-0.15 m
@@ -43,7 +43,7 @@ I_REST_Z = (0.1 * 0.3**2 / 6 + 4 * (I_PERP + 0.26 * HALF**2) + I_SPIN
 
 
 def _cubebot_cfg(num_envs: int, **sim):
-    env_cfg, _ = registry.get_cfgs("cubebot")
+    env_cfg, _ = task_registry.get_cfgs("cubebot")
     env_cfg.env.num_envs = num_envs
     for key, value in sim.items():
         setattr(env_cfg.sim, key, value)

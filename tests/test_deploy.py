@@ -7,7 +7,6 @@ import json
 import subprocess
 import sys
 from pathlib import Path
-from types import SimpleNamespace
 
 import mujoco
 import numpy as np
@@ -16,6 +15,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
+from legged_lab import task_registry
 from legged_lab.deploy import sim2sim
 from legged_lab.deploy.bundle import (
     CONTRACT_FILE,
@@ -28,10 +28,11 @@ from legged_lab.deploy.bundle import (
 from legged_lab.deploy.layout import observation_layout
 from legged_lab.deploy.mujoco_robot import MujocoRobot, OnnxPolicy, Perturbation
 from legged_lab.deploy.scene import write_scene
-from legged_lab.tasks import registry
+from legged_lab.runs.runner import make_runner
+from legged_lab.task_registry import TaskOptions
 
 ROOT = Path(__file__).resolve().parents[1]
-ARGS = SimpleNamespace(device="cpu", seed=1, headless=True)
+OPTIONS = TaskOptions(device="cpu", seed=1)
 # MuJoCo Warp and MuJoCo run the same Newton solver; with the tasks' 4 iterations neither converges in a contact
 # step and the two part within a few steps. Converged (50/50), they agree to float32 precision.
 CONVERGED = {"sim.iterations": 50, "sim.ls_iterations": 50}
@@ -39,14 +40,14 @@ CONVERGED = {"sim.iterations": 50, "sim.ls_iterations": 50}
 
 def build(task: str, num_envs: int = 1, overrides: dict | None = None, **cfg_changes):
     """(env, actor) of ``task`` as sim2sim runs it (one world, deterministic start), untrained."""
-    env_cfg, train_cfg = registry.get_cfgs(task)
+    env_cfg, train_cfg = task_registry.get_cfgs(task)
     sim2sim.prepare_env_cfg(env_cfg, 100.0)
     env_cfg.env.num_envs = num_envs
     for key, value in {**(overrides or {}), **cfg_changes}.items():
         section, name = key.split(".")
         setattr(getattr(env_cfg, section), name, value)
-    env, _ = registry.make_env(task, ARGS, env_cfg=env_cfg, seed=1)
-    runner, _, _ = registry.make_alg_runner(env, task, ARGS, train_cfg=train_cfg, write_logs=False)
+    env, _ = task_registry.make_env(task, OPTIONS, env_cfg=env_cfg, seed=1)
+    runner, _, _ = make_runner(env, task, OPTIONS, train_cfg=train_cfg, write_logs=False)
     return env, runner.get_inference_policy("cpu")
 
 

@@ -2,16 +2,10 @@
 
 from __future__ import annotations
 
-from types import SimpleNamespace
-
-from legged_lab.tasks import registry
+from legged_lab import task_registry
+from legged_lab.runs.runner import make_runner
+from legged_lab.task_registry import TaskOptions
 from legged_lab.utils import distributed
-
-
-def _args(**kw):
-    base = dict(seed=None, device=None)
-    base.update(kw)
-    return SimpleNamespace(**base)
 
 
 def test_rank_info_reads_torchrun_environment():
@@ -25,31 +19,25 @@ def test_rank_info_reads_torchrun_environment():
 def test_each_rank_gets_its_gpu_and_its_own_seed():
     seeds, devices = [], []
     for rank in range(3):
-        env_cfg, train_cfg = registry.get_cfgs("anymal_flat")
-        args = _args(seed=10)
-        registry.update_cfgs_from_args(env_cfg, train_cfg, args)
+        options = TaskOptions(seed=10)
+        _, train_cfg = task_registry.get_cfgs("anymal_flat", options)
         info = distributed.RankInfo(world_size=3, rank=rank, local_rank=rank)
-        distributed.configure(args, train_cfg, info)
+        options = distributed.configure(options, train_cfg, info)
         seeds.append(train_cfg.seed)
-        devices.append(args.device)
+        devices.append(options.device)
     assert seeds == [10, 11, 12]
     assert devices == ["cuda:0", "cuda:1", "cuda:2"]
-    args = _args()
-    distributed.configure(args, train_cfg, distributed.RankInfo())
-    assert args.device is None  # a single process keeps the user's device choice
+    options = distributed.configure(TaskOptions(), train_cfg, distributed.RankInfo())
+    assert options.device is None  # a single process keeps the user's device choice
 
 
 def test_num_envs_is_per_process_and_only_rank_zero_writes(tmp_path):
-    """Each rank simulates num_envs worlds; make_alg_runner(write_logs=False) creates no run folder."""
-    env_cfg, train_cfg = registry.get_cfgs("anymal_flat")
-    args = _args(num_envs=3, device="cpu", seed=None, set=[], max_iterations=None, experiment_name=None,
-                 run_name=None, checkpoint=None, load_run=None, resume=False)
-    registry.update_cfgs_from_args(env_cfg, train_cfg, args)
+    """Each rank simulates num_envs worlds; make_runner(write_logs=False) creates no run folder."""
+    options = TaskOptions(num_envs=3, device="cpu", log_root=tmp_path)
+    env_cfg, train_cfg = task_registry.get_cfgs("anymal_flat", options)
     assert env_cfg.env.num_envs == 3
-    env, _ = registry.make_env("anymal_flat", args, env_cfg=env_cfg)
-    _, _, log_dir = registry.make_alg_runner(env, "anymal_flat", args, train_cfg=train_cfg, log_root=tmp_path,
-                                             write_logs=False)
+    env, _ = task_registry.make_env("anymal_flat", options, env_cfg=env_cfg)
+    _, _, log_dir = make_runner(env, "anymal_flat", options, train_cfg=train_cfg, write_logs=False)
     assert log_dir is None and not any(tmp_path.iterdir())
-    _, _, log_dir = registry.make_alg_runner(env, "anymal_flat", args, train_cfg=train_cfg, log_root=tmp_path,
-                                             write_logs=True)
+    _, _, log_dir = make_runner(env, "anymal_flat", options, train_cfg=train_cfg, write_logs=True)
     assert log_dir is not None and (log_dir / "env_cfg.json").is_file()

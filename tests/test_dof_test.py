@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from legged_lab.tasks import registry
+from legged_lab import task_registry
 from legged_lab.tools.dof_test import profile, run_dof_test
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -19,14 +19,14 @@ SECONDS = 0.5  # per joint: short, but long enough for every joint to follow its
 
 @pytest.fixture(scope="module")
 def cubebot_result(tmp_path_factory):
-    env_cfg, _ = registry.get_cfgs("cubebot")
+    env_cfg, _ = task_registry.get_cfgs("cubebot")
     out = tmp_path_factory.mktemp("dof_cubebot")
     return run_dof_test(env_cfg, device="cpu", seconds_per_joint=SECONDS, output=out, name="cubebot"), out
 
 
 @pytest.fixture(scope="module")
 def anymal_result():
-    env_cfg, _ = registry.get_cfgs("anymal_flat")
+    env_cfg, _ = task_registry.get_cfgs("anymal_flat")
     return run_dof_test(env_cfg, device="cpu", seconds_per_joint=SECONDS, name="anymal_flat")
 
 
@@ -83,7 +83,7 @@ def test_anymal_joints_move_the_right_way(anymal_result):
 
 
 def test_zero_stiffness_joint_is_flagged(anymal_result):
-    env_cfg, _ = registry.get_cfgs("anymal_flat")
+    env_cfg, _ = task_registry.get_cfgs("anymal_flat")
     # The first matching key wins: this one overrides "KFE" for LF_KFE only.
     env_cfg.control.stiffness = {"LF_KFE": 0.0, **env_cfg.control.stiffness}
     result = run_dof_test(env_cfg, device="cpu", seconds_per_joint=SECONDS)

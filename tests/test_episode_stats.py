@@ -3,8 +3,8 @@
 import pytest
 import torch
 
+from legged_lab.algorithms.logger import RunLogger
 from legged_lab.algorithms.rsl_rl_compat import LOGGER_DEFERS_EPISODE_STATS, Logger
-from legged_lab.tasks.episode_stats import RunLogger
 
 
 def _logger(cls, num_envs):

@@ -9,9 +9,11 @@ import pytest
 import torch
 from conftest import anymal_cfg, make_deterministic
 
+from legged_lab import task_registry
 from legged_lab.algorithms.rsl_rl_compat import losses_of
 from legged_lab.envs.base.legged_robot import LeggedRobot
-from legged_lab.tasks import registry
+from legged_lab.runs.runner import make_runner
+from legged_lab.task_registry import TaskOptions
 
 pytestmark = pytest.mark.skipif(not torch.cuda.is_available(), reason="CUDA graphs need a GPU")
 
@@ -31,13 +33,13 @@ def no_host_syncs():
 
 def _task_env(task: str, capture: bool, num_envs: int = 8):
     """The task on the GPU without randomization, pushes or noise, seeded alike for every call."""
-    env_cfg, _ = registry.get_cfgs(task)
+    env_cfg, _ = task_registry.get_cfgs(task)
     env_cfg.env.num_envs = num_envs
     make_deterministic(env_cfg)
     env_cfg.sim.capture_env_step = capture
     if env_cfg.terrain.mesh_type == "heightfield":  # a small terrain: quicker to build, the same code
         env_cfg.terrain.num_rows, env_cfg.terrain.num_cols = 2, 2
-    return registry.make_env(task, None, env_cfg=env_cfg, seed=0)[0]
+    return task_registry.make_env(task, env_cfg=env_cfg, seed=0)[0]
 
 
 def _actions(env) -> torch.Tensor:
@@ -60,7 +62,7 @@ def _rollout(env, steps: int = STEPS) -> list[dict]:
     return handed_out
 
 
-@pytest.mark.parametrize("task", registry.task_names())
+@pytest.mark.parametrize("task", task_registry.task_names())
 def test_every_task_steps_without_host_syncs_and_its_captured_step_matches_the_eager_one(task):
     eager = _task_env(task, capture=False)
     eager_out = _rollout(eager)
@@ -104,7 +106,7 @@ def test_rsl_rl_style_episode_length_assignment_reaches_the_graph():
 
 
 def test_evaluation_replays_the_captured_step_and_gets_the_eager_results():
-    from legged_lab.tasks.evaluation import evaluate_policy
+    from legged_lab.runs.evaluation import evaluate_policy
 
     results = []
     for capture in (False, True):
@@ -120,12 +122,12 @@ def test_evaluation_replays_the_captured_step_and_gets_the_eager_results():
 
 
 def test_training_with_the_captured_step(tmp_path):
-    env_cfg, train_cfg = registry.get_cfgs("anymal_flat")
+    env_cfg, train_cfg = task_registry.get_cfgs("anymal_flat")
     env_cfg.env.num_envs = 256
     env_cfg.sim.capture_env_step = True
     train_cfg.runner.num_steps_per_env = 8
     env = LeggedRobot(env_cfg, device="cuda")
-    runner, _, log_dir = registry.make_alg_runner(env, "anymal_flat", None, train_cfg=train_cfg, log_root=tmp_path)
+    runner, _, log_dir = make_runner(env, "anymal_flat", TaskOptions(log_root=tmp_path), train_cfg=train_cfg)
     runner.learn(3, init_at_random_ep_len=True)
     assert env._step_stage.graph is not None  # captured, not run eagerly
     assert (log_dir / "model_2.pt").exists() or any(log_dir.glob("model_*.pt"))
@@ -155,11 +157,11 @@ def test_captured_ppo_update_matches_the_eager_one(obs_normalization):
 
 
 def test_training_with_the_captured_update(tmp_path):
-    env_cfg, train_cfg = registry.get_cfgs("cubebot")
+    env_cfg, train_cfg = task_registry.get_cfgs("cubebot")
     env_cfg.env.num_envs = 256
     train_cfg.algorithm.capture_update = True
-    env = registry.make_env("cubebot", None, env_cfg=env_cfg)[0]
-    runner, _, log_dir = registry.make_alg_runner(env, "cubebot", None, train_cfg=train_cfg, log_root=tmp_path)
+    env = task_registry.make_env("cubebot", env_cfg=env_cfg)[0]
+    runner, _, log_dir = make_runner(env, "cubebot", TaskOptions(log_root=tmp_path), train_cfg=train_cfg)
     runner.learn(3)
     assert runner.alg._update_graph is not None
     assert all(torch.isfinite(p).all() for p in runner.alg.actor.parameters())

@@ -14,12 +14,12 @@ import mujoco
 import pytest
 import torch
 
+from legged_lab import task_registry
 from legged_lab.envs.base import legged_robot
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.envs.base.legged_robot_config import TRAIN_RULES, LeggedRobotCfg, LeggedRobotCfgPPO, train_cfg_to_rsl_rl
 from legged_lab.envs.cubebot.cubebot import CubeBot
 from legged_lab.robots.description import RobotDescriptionError, UnlimitedJointWarning, build_robot
-from legged_lab.tasks import registry
 from legged_lab.utils import cli
 from legged_lab.utils.config import ConfigError, set_by_path
 from legged_lab.utils.validation import get_by_path
@@ -78,7 +78,7 @@ BAD_ENV_VALUES = [
 
 @pytest.mark.parametrize("path, value, allowed", BAD_ENV_VALUES, ids=[f"{p}={v}" for p, v, _ in BAD_ENV_VALUES])
 def test_a_bad_env_value_is_one_config_error_naming_field_value_and_range(no_robot, path, value, allowed):
-    cfg, _ = registry.get_cfgs("anymal_flat")
+    cfg, _ = task_registry.get_cfgs("anymal_flat")
     cfg.env.num_envs = 1
     section, name = get_by_path(cfg, path.rsplit(".", 1)[0]), path.rsplit(".", 1)[1]
     setattr(section, name, value)  # as a config class could (--set would type-check some of these first)
@@ -90,7 +90,7 @@ def test_a_bad_env_value_is_one_config_error_naming_field_value_and_range(no_rob
 
 @pytest.mark.parametrize("value", [-0.1, 1.5])
 def test_cubebot_corner_start_fraction_is_a_share(no_robot, value):
-    cfg, _ = registry.get_cfgs("cubebot")
+    cfg, _ = task_registry.get_cfgs("cubebot")
     cfg.env.num_envs = 1
     cfg.init_state.corner_start_fraction = value
     with pytest.raises(ConfigError, match=r"init_state\.corner_start_fraction=.*\[0, 1\]"):
@@ -113,7 +113,7 @@ BAD_TRAIN_VALUES = [
 
 @pytest.mark.parametrize("path, value, allowed", BAD_TRAIN_VALUES, ids=[f"{p}={v}" for p, v, _ in BAD_TRAIN_VALUES])
 def test_a_bad_train_value_is_one_config_error_before_rsl_rl_sees_it(path, value, allowed):
-    _, train_cfg = registry.get_cfgs("anymal_flat")
+    _, train_cfg = task_registry.get_cfgs("anymal_flat")
     set_by_path(train_cfg, path, value)
     with pytest.raises(ConfigError) as info:
         train_cfg_to_rsl_rl(train_cfg)
@@ -122,19 +122,19 @@ def test_a_bad_train_value_is_one_config_error_before_rsl_rl_sees_it(path, value
 
 
 def test_every_rule_names_a_field_of_its_config():
-    for rules, cfg in ((LeggedRobot.config_rules, LeggedRobotCfg()), (CubeBot.config_rules, registry.get_cfgs(
+    for rules, cfg in ((LeggedRobot.config_rules, LeggedRobotCfg()), (CubeBot.config_rules, task_registry.get_cfgs(
             "cubebot")[0]), (TRAIN_RULES, LeggedRobotCfgPPO())):
         for path, _allowed in rules:
             get_by_path(cfg, path)  # raises for a path that is not there
 
 
-@pytest.mark.parametrize("task", registry.task_names())
+@pytest.mark.parametrize("task", task_registry.task_names())
 def test_every_built_in_task_passes_every_check_and_builds(task):
-    env_cfg, train_cfg = registry.get_cfgs(task)
+    env_cfg, train_cfg = task_registry.get_cfgs(task)
     env_cfg.env.num_envs = 1
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # their robots have every limit: no warning either
-        env = registry.get_task(task).env_class(env_cfg, device="cpu")
+        env = task_registry.get_task(task).env_class(env_cfg, device="cpu")
     train_cfg_to_rsl_rl(train_cfg)
     assert env.num_envs == 1
 
@@ -238,7 +238,7 @@ def test_empty_contact_lists_are_allowed(tiny_cfg):
 
 
 def test_cubebot_reward_corner_must_be_a_body():
-    cfg, _ = registry.get_cfgs("cubebot")
+    cfg, _ = task_registry.get_cfgs("cubebot")
     cfg.env.num_envs = 1
     cfg.asset.reward_corner = "corner_8"
     with pytest.raises(ConfigError) as info:
@@ -375,7 +375,7 @@ def test_a_cuda_index_out_of_range_names_the_cards_there_are(monkeypatch, capsys
 
 def test_the_env_refuses_a_missing_cuda_device_too(monkeypatch, no_robot):
     monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
-    cfg, _ = registry.get_cfgs("cubebot")
+    cfg, _ = task_registry.get_cfgs("cubebot")
     with pytest.raises(ConfigError, match="--device cpu"):
         CubeBot(cfg, device="cuda")
 

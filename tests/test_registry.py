@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 from pathlib import Path
-from types import SimpleNamespace
 
 import pytest
 
+from legged_lab import task_registry
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.robots.description import RobotDescriptionError
-from legged_lab.tasks import registry
-from legged_lab.tasks.registry import TaskError, get_load_path
+from legged_lab.runs.folders import RunError, get_load_path
+from legged_lab.runs.runner import make_runner
+from legged_lab.task_registry import TaskError, TaskOptions
 from legged_lab.utils.config import ConfigError
 
 
@@ -18,7 +19,7 @@ from legged_lab.utils.config import ConfigError
 # names
 def test_unknown_task_lists_registered_tasks():
     with pytest.raises(TaskError) as info:
-        registry.get_task("no_such_robot_task")
+        task_registry.get_task("no_such_robot_task")
     message = str(info.value)
     assert "no_such_robot_task" in message
     assert "anymal_flat" in message
@@ -27,32 +28,32 @@ def test_unknown_task_lists_registered_tasks():
 
 def test_unknown_task_suggests_near_name():
     with pytest.raises(TaskError, match="did you mean 'anymal_flat'"):
-        registry.resolve_name("anymal_flatt")
+        task_registry.resolve_name("anymal_flatt")
 
 
 def test_alias_resolves():
-    assert registry.resolve_name("anymal_c_flat") == "anymal_flat"
-    assert registry.get_task("anymal_c_flat").name == "anymal_flat"
-    assert registry.get_task("anymal_c_flat") is registry.get_task("anymal_flat")
-    assert "anymal_flat" in registry.task_names()
-    assert "anymal_c_flat" not in registry.task_names()  # aliases are not tasks
+    assert task_registry.resolve_name("anymal_c_flat") == "anymal_flat"
+    assert task_registry.get_task("anymal_c_flat").name == "anymal_flat"
+    assert task_registry.get_task("anymal_c_flat") is task_registry.get_task("anymal_flat")
+    assert "anymal_flat" in task_registry.task_names()
+    assert "anymal_c_flat" not in task_registry.task_names()  # aliases are not tasks
 
 
 def test_get_cfgs_returns_fresh_copies():
-    env1, train1 = registry.get_cfgs("anymal_flat")
+    env1, train1 = task_registry.get_cfgs("anymal_flat")
     env1.rewards.scales.torques = 123.0
     env1.init_state.pos.append(9.0)
     env1.control.stiffness["HAA"] = 1.0
     train1.algorithm.learning_rate = 9.0
     train1.actor.hidden_dims[0] = 1
-    env2, train2 = registry.get_cfgs("anymal_c_flat")
+    env2, train2 = task_registry.get_cfgs("anymal_c_flat")
     assert env2 is not env1 and train2 is not train1
     assert env2.rewards.scales.torques == -0.000025
     assert env2.init_state.pos == [0.0, 0.0, 0.6]
     assert env2.control.stiffness["HAA"] == 80.0
     assert train2.algorithm.learning_rate == 1.0e-3
     assert train2.actor.hidden_dims == [128, 64, 32]
-    spec = registry.get_task("anymal_flat")
+    spec = task_registry.get_task("anymal_flat")
     assert spec.env_cfg.rewards.scales.torques == -0.000025
 
 
@@ -67,24 +68,24 @@ def _run(root: Path, name: str, models=()) -> Path:
 
 
 def test_load_path_missing_root(tmp_path):
-    with pytest.raises(TaskError, match="no runs in"):
+    with pytest.raises(RunError, match="no runs in"):
         get_load_path(tmp_path / "does_not_exist")
 
 
 def test_load_path_no_checkpoints(tmp_path):
     _run(tmp_path, "2024-01-01_00-00-00")
     (tmp_path / "2024-01-01_00-00-00" / "events.out").write_text("")
-    with pytest.raises(TaskError, match="no run with a checkpoint"):
+    with pytest.raises(RunError, match="no run with a checkpoint"):
         get_load_path(tmp_path)
     # A named run without checkpoints.
-    with pytest.raises(TaskError, match="no model_"):
+    with pytest.raises(RunError, match="no model_"):
         get_load_path(tmp_path, "2024-01-01_00-00-00")
 
 
 def test_load_path_unknown_run_lists_available(tmp_path):
     _run(tmp_path, "2024-01-01_00-00-00_alpha", [1])
     _run(tmp_path, "2024-02-01_00-00-00_beta", [1])
-    with pytest.raises(TaskError) as info:
+    with pytest.raises(RunError) as info:
         get_load_path(tmp_path, "gamma")
     message = str(info.value)
     assert "gamma" in message
@@ -94,7 +95,7 @@ def test_load_path_unknown_run_lists_available(tmp_path):
 
 def test_load_path_missing_checkpoint_number(tmp_path):
     _run(tmp_path, "run_a", [50, 100])
-    with pytest.raises(TaskError) as info:
+    with pytest.raises(RunError) as info:
         get_load_path(tmp_path, "run_a", 75)
     message = str(info.value)
     assert "model_75.pt" in message
@@ -158,16 +159,14 @@ def test_malformed_robot_file(tmp_path, make_anymal_cfg, name, text):
 def test_a_cpu_training_repeats_exactly_for_its_seed():
     """The seed given to make_env decides a CPU training bit for bit (physics, resets, sampling, update);
     another seed gives another policy. (GPU trainings are not bit-reproducible: README, honest notes.)"""
-    from types import SimpleNamespace
-
     import torch
 
     def trained_actor(seed: int) -> dict:
-        env_cfg, train_cfg = registry.get_cfgs("cubebot")
+        env_cfg, train_cfg = task_registry.get_cfgs("cubebot")
         env_cfg.env.num_envs = 8
         train_cfg.runner.num_steps_per_env = 8
-        env, _ = registry.make_env("cubebot", SimpleNamespace(device="cpu", seed=seed, headless=True), env_cfg=env_cfg)
-        runner, _, _ = registry.make_alg_runner(env, "cubebot", None, train_cfg=train_cfg, write_logs=False)
+        env, _ = task_registry.make_env("cubebot", TaskOptions(device="cpu", seed=seed), env_cfg=env_cfg)
+        runner, _, _ = make_runner(env, "cubebot", train_cfg=train_cfg, write_logs=False)
         runner.learn(2)
         return {k: v.clone() for k, v in runner.alg.actor.state_dict().items()}
 
@@ -187,10 +186,9 @@ def test_the_run_seed_comes_from_seed_or_set_alike(monkeypatch):
         seeded.append(seed)
         raise Seeded  # stop before building the env
 
-    monkeypatch.setattr(registry, "set_seed", record)
-    for args in (SimpleNamespace(device="cpu", seed=None, set=["train.seed=5"]),
-                 SimpleNamespace(device="cpu", seed=5, set=[]),
-                 SimpleNamespace(device="cpu", seed=None, set=[])):
+    monkeypatch.setattr(task_registry, "set_seed", record)
+    for options in (TaskOptions(device="cpu", overrides=["train.seed=5"]), TaskOptions(device="cpu", seed=5),
+                    TaskOptions(device="cpu")):
         with pytest.raises(Seeded):
-            registry.make_env("anymal_flat", args)
-    assert seeded == [5, 5, registry.get_cfgs("anymal_flat")[1].seed]
+            task_registry.make_env("anymal_flat", options)
+    assert seeded == [5, 5, task_registry.get_cfgs("anymal_flat")[1].seed]

@@ -15,8 +15,9 @@ import pytest
 import torch
 from conftest import make_deterministic
 
+from legged_lab import task_registry
 from legged_lab.envs.cassie.cassie import Cassie
-from legged_lab.tasks import registry
+from legged_lab.runs.runner import make_runner
 
 # task -> (total mass in kg, a foot body, its position at zero joint angles in the root frame in m)
 ROBOTS = {
@@ -29,13 +30,13 @@ STAND_S = 2.0  # s at the default pose
 
 
 def _env(task: str, num_envs: int, **init_state):
-    env_cfg, _ = registry.get_cfgs(task)
+    env_cfg, _ = task_registry.get_cfgs(task)
     env_cfg.env.num_envs = num_envs
     make_deterministic(env_cfg)
     for key, value in init_state.items():
         setattr(env_cfg.init_state, key, value)
     torch.manual_seed(0)
-    return registry.get_task(task).env_class(cfg=env_cfg, device="cpu")
+    return task_registry.get_task(task).env_class(cfg=env_cfg, device="cpu")
 
 
 @pytest.fixture(scope="module")
@@ -103,10 +104,10 @@ def test_cassie_carries_its_weight_on_its_feet_at_the_default_pose():
 
 @pytest.mark.parametrize("task", TASKS)
 def test_task_steps_and_trains_one_iteration(task):
-    env_cfg, train_cfg = registry.get_cfgs(task)
+    env_cfg, train_cfg = task_registry.get_cfgs(task)
     env_cfg.env.num_envs = 4
     train_cfg.runner.num_steps_per_env = 8
-    env, _ = registry.make_env(task, env_cfg=env_cfg, seed=0)
+    env, _ = task_registry.make_env(task, env_cfg=env_cfg, seed=0)
     torch.manual_seed(0)
     for _ in range(10):
         obs, rewards, _, _ = env.step(2 * torch.rand(4, env.num_actions) - 1)
@@ -114,7 +115,7 @@ def test_task_steps_and_trains_one_iteration(task):
         assert torch.isfinite(rewards).all()
     scan = 187 if task in ("a1", "anymal_b") else 121 if task == "cassie" else 0
     assert obs["policy"].shape == (4, 48 + scan)
-    runner, _, _ = registry.make_alg_runner(env, task, train_cfg=train_cfg, write_logs=False)
+    runner, _, _ = make_runner(env, task, train_cfg=train_cfg, write_logs=False)
     before = [p.detach().clone() for p in runner.alg.actor.parameters()]
     runner.learn(1)
     after = list(runner.alg.actor.parameters())

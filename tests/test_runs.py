@@ -13,15 +13,16 @@ import sys
 import threading
 import time
 from pathlib import Path
-from types import SimpleNamespace
 
 import pytest
 import torch
 
+from legged_lab import task_registry
 from legged_lab.algorithms.rsl_rl_compat import TAGS
 from legged_lab.envs.base.legged_robot import LeggedRobot
-from legged_lab.tasks import registry
-from legged_lab.tasks.registry import TaskError
+from legged_lab.runs.folders import get_load_path
+from legged_lab.runs.runner import make_runner
+from legged_lab.task_registry import TaskError, TaskOptions
 from legged_lab.utils.plots import read_scalars
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -115,10 +116,10 @@ def test_a_signal_saves_the_current_iteration_and_exits_without_a_traceback(tmp_
 # ------------------------------------------------------------------------------------------------
 # checkpoints
 def cubebot_runner(num_envs: int = 2):
-    env_cfg, train_cfg = registry.get_cfgs("cubebot")
+    env_cfg, train_cfg = task_registry.get_cfgs("cubebot")
     env_cfg.env.num_envs = num_envs
-    env, _ = registry.make_env("cubebot", SimpleNamespace(device="cpu", seed=1, headless=True), env_cfg=env_cfg)
-    runner, _, _ = registry.make_alg_runner(env, "cubebot", None, train_cfg=train_cfg, write_logs=False)
+    env, _ = task_registry.make_env("cubebot", TaskOptions(device="cpu", seed=1), env_cfg=env_cfg)
+    runner, _, _ = make_runner(env, "cubebot", train_cfg=train_cfg, write_logs=False)
     return runner
 
 
@@ -184,11 +185,11 @@ def test_resume_keeps_the_run_name_records_the_parent_and_continues_counting(wal
 
 def test_the_terrain_curriculum_continues_on_resume(tmp_path):
     def rough_runner():
-        env_cfg, train_cfg = registry.get_cfgs("anymal_rough")
+        env_cfg, train_cfg = task_registry.get_cfgs("anymal_rough")
         env_cfg.env.num_envs = 4
-        env, _ = registry.make_env("anymal_rough", SimpleNamespace(device="cpu", seed=1, headless=True),
+        env, _ = task_registry.make_env("anymal_rough", TaskOptions(device="cpu", seed=1),
                                    env_cfg=env_cfg)
-        return registry.make_alg_runner(env, "anymal_rough", None, train_cfg=train_cfg, write_logs=False)[0]
+        return make_runner(env, "anymal_rough", train_cfg=train_cfg, write_logs=False)[0]
 
     trained = rough_runner()
     trained.env.terrain_levels[:] = torch.tensor([9, 0, 7, 3])
@@ -217,31 +218,31 @@ def test_no_iterations_is_one_line_and_writes_nothing(tmp_path, flag):
 # registry
 @pytest.fixture
 def restore_registry():
-    tasks, aliases = dict(registry._TASKS), dict(registry._ALIASES)
+    tasks, aliases = dict(task_registry._TASKS), dict(task_registry._ALIASES)
     yield
-    registry._TASKS.clear()
-    registry._TASKS.update(tasks)
-    registry._ALIASES.clear()
-    registry._ALIASES.update(aliases)
+    task_registry._TASKS.clear()
+    task_registry._TASKS.update(tasks)
+    task_registry._ALIASES.clear()
+    task_registry._ALIASES.update(aliases)
 
 
 def test_registering_a_name_twice_needs_override(restore_registry):
-    spec = registry.get_task("anymal_flat")
+    spec = task_registry.get_task("anymal_flat")
     with pytest.raises(TaskError, match=r"'anymal_flat' is already registered.*override=True"):
-        registry.register("anymal_flat", LeggedRobot, spec.env_cfg, spec.train_cfg)
-    assert registry.get_task("anymal_flat") is spec
+        task_registry.register("anymal_flat", LeggedRobot, spec.env_cfg, spec.train_cfg)
+    assert task_registry.get_task("anymal_flat") is spec
     with pytest.raises(TaskError, match=r"'anymal_c_flat' is already registered.*override=True"):
-        registry.register("my_flat", LeggedRobot, spec.env_cfg, spec.train_cfg, aliases=("anymal_c_flat",))
-    env_cfg, train_cfg = registry.get_cfgs("anymal_flat")
+        task_registry.register("my_flat", LeggedRobot, spec.env_cfg, spec.train_cfg, aliases=("anymal_c_flat",))
+    env_cfg, train_cfg = task_registry.get_cfgs("anymal_flat")
     env_cfg.rewards.scales.torques = -1.0
-    registry.register("anymal_flat", LeggedRobot, env_cfg, train_cfg, override=True)
-    assert registry.get_cfgs("anymal_flat")[0].rewards.scales.torques == -1.0
+    task_registry.register("anymal_flat", LeggedRobot, env_cfg, train_cfg, override=True)
+    assert task_registry.get_cfgs("anymal_flat")[0].rewards.scales.torques == -1.0
 
 
 CLASHING_FILE = """
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.envs.base.legged_robot_config import LeggedRobotCfg, LeggedRobotCfgPPO
-from legged_lab.tasks.registry import register
+from legged_lab.task_registry import register
 
 register("anymal_flat", LeggedRobot, LeggedRobotCfg, LeggedRobotCfgPPO)
 """
@@ -264,14 +265,14 @@ def test_the_newest_run_is_the_one_with_the_newest_checkpoint(tmp_path):
         run.mkdir()
         (run / "model_3.pt").write_bytes(b"")
         os.utime(run / "model_3.pt", (stamp, stamp))
-    assert registry.get_load_path(tmp_path) == newer / "model_3.pt"
+    assert get_load_path(tmp_path) == newer / "model_3.pt"
     os.utime(older / "model_3.pt", (3_000_000, 3_000_000))
-    assert registry.get_load_path(tmp_path) == older / "model_3.pt"
+    assert get_load_path(tmp_path) == older / "model_3.pt"
 
 
 MY_ROBOT = """
 from legged_lab.envs.base.legged_robot import LeggedRobot
-from legged_lab.tasks.registry import register
+from legged_lab.task_registry import register
 from legged_lab.configs.anymal_c import AnymalCFlatCfg, AnymalCFlatCfgPPO
 
 

@@ -59,14 +59,10 @@ def test_play_loads_exports_records_and_torchscript_matches_actor(trained_run):
     assert (trained_run / "videos" / "play_1_sheet.png").stat().st_size > 50_000  # the contact sheet of frames
 
     # The exported TorchScript policy reproduces the actor's deterministic actions.
-    from types import SimpleNamespace
+    from legged_lab.runs.trained import load_trained
+    from legged_lab.task_registry import TaskOptions
 
-    from legged_lab.tasks.inference import load_trained
-
-    args = SimpleNamespace(task="anymal_flat", log_root=str(log_root), device="cpu", num_envs=3, seed=0,
-                           headless=True, load_run=None, checkpoint=None, set=[], resume=False,
-                           max_iterations=None, experiment_name=None, run_name=None)
-    trained = load_trained(args)
+    trained = load_trained("anymal_flat", TaskOptions(log_root=log_root, device="cpu", num_envs=3, seed=0))
     env = trained.env
     obs = env.get_observations()
     for _ in range(3):
@@ -128,7 +124,7 @@ def test_missing_run_and_incompatible_checkpoint(trained_run, tmp_path):
 
 BUGGY_TERM = """
 from legged_lab.envs.base.legged_robot import LeggedRobot
-from legged_lab.tasks.registry import register
+from legged_lab.task_registry import register
 from legged_lab.configs.anymal_c import AnymalCFlatCfg, AnymalCFlatCfgPPO
 
 
@@ -177,13 +173,13 @@ def test_readme_example_registers_and_trains(tmp_path):
 def test_exported_mjcf_opens_in_mujoco_with_the_same_model(task, tmp_path):
     import mujoco
 
+    from legged_lab import task_registry
     from legged_lab.robots.description import build_robot
-    from legged_lab.tasks import registry
 
     path = tmp_path / f"{task}.xml"
     run_script("export_mjcf.py", f"--task={task}", f"--output={path}")
     loaded = mujoco.MjModel.from_xml_path(str(path))
-    cfg, _ = registry.get_cfgs(task)
+    cfg, _ = task_registry.get_cfgs(task)
     built = build_robot(cfg.asset, cfg.sim, cfg.terrain).model
     assert (loaded.nbody, loaded.njnt, loaded.nu, loaded.ngeom) == (built.nbody, built.njnt, built.nu, built.ngeom)
     assert abs(loaded.body_mass.sum() - built.body_mass.sum()) < 1e-4  # MJCF prints 6 significant digits
@@ -210,13 +206,13 @@ def test_evaluate_writes_its_table_and_judges_cubebot_without_corner_starts(tmp_
     """evaluate.py on a (1-iteration) cubebot run writes CSV and JSON; corner starts, a training aid of the
     task's config, are off in the env it evaluates (and plays) in."""
     import json
-    from types import SimpleNamespace
 
-    from legged_lab.tasks import registry
-    from legged_lab.tasks.inference import load_trained
+    from legged_lab import task_registry
+    from legged_lab.runs.trained import load_trained
+    from legged_lab.task_registry import TaskOptions
     from legged_lab.utils.math import quat_rotate
 
-    assert registry.get_cfgs("cubebot")[0].init_state.corner_start_fraction == 0.25  # what training uses
+    assert task_registry.get_cfgs("cubebot")[0].init_state.corner_start_fraction == 0.25  # what training uses
     run_script("train.py", "--task=cubebot", "--num_envs=8", "--max_iterations=1", "--device=cpu",
                f"--log_root={tmp_path}", "--headless")
     out = run_script("evaluate.py", "--task=cubebot", "--episodes=8", "--num_envs=8", "--device=cpu",
@@ -229,20 +225,18 @@ def test_evaluate_writes_its_table_and_judges_cubebot_without_corner_starts(tmp_
     assert {row["quantity"] for row in saved["results"]} >= {"corner_height/second_half_mean", "standing_on_corner"}
     assert (run / "evaluation_0.csv").read_text().startswith("quantity,mean,std,episodes")
 
-    args = SimpleNamespace(task="cubebot", log_root=str(tmp_path), device="cpu", num_envs=64, seed=0,
-                           headless=True, load_run=None, checkpoint=None, set=[], resume=False,
-                           max_iterations=None, experiment_name=None, run_name=None)
-    env = load_trained(args).env
+    options = TaskOptions(log_root=tmp_path, device="cpu", num_envs=64, seed=0)
+    env = load_trained("cubebot", options).env
     assert env.cfg.init_state.corner_start_fraction == 0.0
     up = env.corner_offsets[0] / env.corner_offsets[0].norm()
     # Corner 0 within 0.3 rad of straight up: ~16 of 64 worlds with corner starts (tilt N(0, 0.1) rad), ~1.4
     # with uniformly random orientations (probability 0.022 each).
     near_up = int((quat_rotate(env.root_quat, up.expand(64, 3))[:, 2] > 0.955).sum())
     assert near_up < 6, near_up
-    args.set, args.num_envs = ["init_state.corner_start_fraction=1.0"], 4  # asked for on the command line: kept
-    assert load_trained(args).env.cfg.init_state.corner_start_fraction == 1.0
-    args.set = []  # analyses in the training configuration keep the aids
-    assert load_trained(args, keep_training_aids=True).env.cfg.init_state.corner_start_fraction == 0.25
+    asked = options.replace(overrides=["init_state.corner_start_fraction=1.0"], num_envs=4)  # on the command line
+    assert load_trained("cubebot", asked).env.cfg.init_state.corner_start_fraction == 1.0  # kept
+    options = options.replace(num_envs=4)  # analyses in the training configuration keep the aids
+    assert load_trained("cubebot", options, keep_training_aids=True).env.cfg.init_state.corner_start_fraction == 0.25
 
 
 def test_cubebot_study_trains_the_four_presets_and_writes_one_table(tmp_path):

@@ -11,7 +11,7 @@ from conftest import make_deterministic
 from legged_lab.configs.anymal_c import AnymalCFlatCfg, AnymalCFlatCfgPPO
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.envs.base.terms import Buffer, observation, reward
-from legged_lab.tasks import registry
+from legged_lab.runs.runner import make_runner
 from legged_lab.utils.config import ConfigError
 
 DT = 0.02
@@ -126,7 +126,7 @@ def test_custom_terms_step_and_train(env):
     torch.testing.assert_close(env.episode_sums["base_above_half_metre"], steps_above * 0.25 * DT)
     train_cfg = AnymalCFlatCfgPPO()
     train_cfg.runner.num_steps_per_env = 8
-    runner, _, _ = registry.make_alg_runner(env, "anymal_flat", None, train_cfg=train_cfg, write_logs=False)
+    runner, _, _ = make_runner(env, "anymal_flat", train_cfg=train_cfg, write_logs=False)
     runner.learn(1)
     assert all(torch.isfinite(p).all() for p in runner.alg.actor.parameters())
     assert runner.alg.actor.mlp[0].in_features == 49  # the actor sees the added term

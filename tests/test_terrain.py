@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import importlib.util
 from pathlib import Path
-from types import SimpleNamespace
 
 import matplotlib.image as plt_image
 import mujoco
@@ -14,9 +13,11 @@ import pytest
 import torch
 from conftest import make_deterministic
 
+from legged_lab import task_registry
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.robots.description import build_robot
-from legged_lab.tasks import registry
+from legged_lab.runs.runner import make_runner
+from legged_lab.task_registry import TaskOptions
 from legged_lab.terrains import TERRAIN_TYPES, HeightLookup, Terrain, Tile, generate_terrain, terrain_type
 from legged_lab.terrains.terrain_types import terrain_shares
 from legged_lab.utils.config import ConfigError
@@ -26,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def rough_cfg(num_envs: int = 4):
     """A small, deterministic anymal_rough config: 3 levels x 5 types, 2 m border, no randomization."""
-    cfg, _ = registry.get_cfgs("anymal_rough")
+    cfg, _ = task_registry.get_cfgs("anymal_rough")
     cfg.env.num_envs = num_envs
     t = cfg.terrain
     t.num_rows, t.num_cols, t.border_size = 3, 5, 2.0
@@ -321,14 +322,14 @@ def test_stones_gaps_and_pits_step_and_train():
     t = cfg.terrain
     t.num_rows, t.num_cols, t.terrain_proportions = 3, 3, {"stepping_stones": 1, "gaps": 1, "pits": 1}
     t.max_init_terrain_level = 2
-    env, _ = registry.make_env("anymal_rough", SimpleNamespace(device="cpu", seed=0, headless=True), env_cfg=cfg)
+    env, _ = task_registry.make_env("anymal_rough", TaskOptions(device="cpu", seed=0), env_cfg=cfg)
     assert env.terrain.tile_types == ["stepping_stones", "gaps", "pits"]
     for _ in range(10):
         obs, rew, _, _ = env.step(torch.randn(6, 12))
         assert torch.isfinite(obs["policy"]).all() and torch.isfinite(rew).all()
-    _, train_cfg = registry.get_cfgs("anymal_rough")
+    _, train_cfg = task_registry.get_cfgs("anymal_rough")
     train_cfg.runner.num_steps_per_env = 4
-    runner, _, _ = registry.make_alg_runner(env, "anymal_rough", None, train_cfg=train_cfg, write_logs=False)
+    runner, _, _ = make_runner(env, "anymal_rough", train_cfg=train_cfg, write_logs=False)
     runner.learn(1)
     assert all(torch.isfinite(p).all() for p in runner.alg.actor.parameters())
 

@@ -1,10 +1,10 @@
-"""scripts/time_to_walk.py reads the first iteration at each threshold, its wall time and env steps from a run."""
+"""legged_lab.runs.time_to_walk reads the first iteration at each threshold, its wall time and env steps from a run."""
 
 import json
 
 from torch.utils.tensorboard import SummaryWriter
 
-from scripts.time_to_walk import first_crossings
+from legged_lab.runs.time_to_walk import first_crossings
 
 
 def test_first_crossings_of_a_logged_run(tmp_path):

@@ -6,8 +6,10 @@ from __future__ import annotations
 import torch
 from conftest import anymal_cfg
 
+from legged_lab import task_registry
 from legged_lab.envs.base.legged_robot import LeggedRobot
-from legged_lab.tasks import registry
+from legged_lab.runs.runner import make_runner
+from legged_lab.task_registry import TaskOptions
 
 STEPS, FAULT_STEP, BROKEN = 30, 10, 1
 
@@ -56,12 +58,12 @@ class _FaultyRobot(LeggedRobot):
 
 
 def test_no_nan_reaches_the_ppo_update(tmp_path):
-    env_cfg, train_cfg = registry.get_cfgs("anymal_flat")
+    env_cfg, train_cfg = task_registry.get_cfgs("anymal_flat")
     env_cfg.env.num_envs = 4
     train_cfg.runner.num_steps_per_env = 12
     torch.manual_seed(0)
     env = _FaultyRobot(env_cfg, device="cpu")
-    runner, _, _ = registry.make_alg_runner(env, "anymal_flat", None, train_cfg=train_cfg, log_root=tmp_path)
+    runner, _, _ = make_runner(env, "anymal_flat", TaskOptions(log_root=tmp_path), train_cfg=train_cfg)
     storage, update, checked = runner.alg.storage, runner.alg.update, []
 
     def checked_update():

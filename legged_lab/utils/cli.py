@@ -34,12 +34,12 @@ def build_parser(description: str, default_task: str = "anymal_flat") -> argpars
 
 
 def parse_args(parser: argparse.ArgumentParser, argv=None) -> argparse.Namespace:
-    from legged_lab.tasks import registry
+    from legged_lab import task_registry
 
     args = parser.parse_args(argv)
-    run_or_exit(lambda: [registry.load_config_file(f) for f in args.config_file])
+    run_or_exit(lambda: [task_registry.load_config_file(f) for f in args.config_file])
     if args.list_tasks:
-        print("\n".join(registry.task_names()))
+        print("\n".join(task_registry.task_names()))
         sys.exit(0)
     if args.device is not None:
         run_or_exit(lambda: check_device(args.device))

@@ -328,7 +328,7 @@ The scripts that build a task (`train.py`, `play.py`, `evaluate.py`, `sim2sim.py
 
 
 def generate() -> str:
-    from legged_lab.tasks import registry
+    from legged_lab import task_registry
 
     bases = (LeggedRobotCfg(), LeggedRobotCfgPPO())
     lines = INTRO.splitlines() + [""]
@@ -337,7 +337,7 @@ def generate() -> str:
     lines += ["## Tasks", "",
               "Per registered task (`--list_tasks`): the fields whose value differs from the base configs' and",
               "the fields the task adds (base: —), each with the reason its config gives.", ""]
-    cfgs = {name: registry.get_cfgs(name) for name in registry.task_names()}
+    cfgs = {name: task_registry.get_cfgs(name) for name in task_registry.task_names()}
     own = {}  # task -> the task whose configs are its config classes' own values, if it is not that task
     for name, (env_cfg, train_cfg) in cfgs.items():
         fresh = (class_to_dict(type(env_cfg)()), class_to_dict(type(train_cfg)()))

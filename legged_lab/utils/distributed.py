@@ -10,6 +10,8 @@ from __future__ import annotations
 import dataclasses
 import os
 
+from legged_lab.task_registry import TaskOptions
+
 
 @dataclasses.dataclass(frozen=True)
 class RankInfo:
@@ -32,9 +34,8 @@ def rank_info(environ=None) -> RankInfo:
     return RankInfo(int(environ.get("WORLD_SIZE", 1)), int(environ.get("RANK", 0)), int(environ.get("LOCAL_RANK", 0)))
 
 
-def configure(args, train_cfg, info: RankInfo) -> None:
-    """Bind this process to its GPU and give it its own seed: the run's seed (after --seed and --set) plus
-    its rank."""
-    if info.world_size > 1:
-        args.device = info.device
+def configure(options: TaskOptions, train_cfg, info: RankInfo) -> TaskOptions:
+    """Give this process its own seed, the run's seed (after --seed and --set) plus its rank; returns the
+    options bound to its GPU."""
     train_cfg.seed += info.rank
+    return options.replace(device=info.device) if info.world_size > 1 else options

@@ -109,11 +109,10 @@ class LeggedRobot(VecEnv):
     # (field, allowed values) of the config, checked before anything is built; a subclass adds its fields' rules
     config_rules = ENV_RULES
 
-    def __init__(self, cfg: LeggedRobotCfg, device: str = "cpu", headless: bool = True) -> None:
+    def __init__(self, cfg: LeggedRobotCfg, device: str = "cpu") -> None:
         check_device(device)
         check_values(cfg, self.config_rules)
         self.cfg = cfg
-        self.headless = headless
         self.device = torch.device(device if device != "cuda" else "cuda:0")
         self.num_envs = int(cfg.env.num_envs)
         self.dt = cfg.control.decimation * cfg.sim.dt

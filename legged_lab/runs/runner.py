@@ -1,31 +1,32 @@
-"""The runner behind every run: rsl-rl's OnPolicyRunner with checkpoints a kill cannot break.
+"""The runner behind every run (``make_runner`` builds it for a task): rsl-rl's OnPolicyRunner with checkpoints
+a kill cannot break.
 
 - Checkpoints are written to a temporary file in the run folder and renamed over the final name
   (``os.replace``), so a process killed at any moment leaves every earlier checkpoint readable.
 - A checkpoint carries the env's curriculum state (the terrain levels), which ``resume_from`` restores
   together with rsl-rl's networks, optimizer and iteration count.
 - A checkpoint that cannot be read is reported as corrupt, one that reads but does not match the
-  networks as not fitting them: both are ``TaskError`` (one line, exit 2, in the scripts).
+  networks as not fitting them: both are ``RunError`` (one line, exit 2, in the scripts).
 - SIGINT / SIGTERM during ``learn`` finish the iteration in progress, save it, flush tensorboard and
   raise ``TrainingStopped``; a second signal before that iteration ends aborts at once.
 """
 
 from __future__ import annotations
 
-import json
 import os
-import re
 import signal
 import threading
 from contextlib import contextmanager
-from datetime import datetime
 from pathlib import Path
 
 import torch
 
+from legged_lab import task_registry
+from legged_lab.algorithms.logger import RunLogger
 from legged_lab.algorithms.rsl_rl_compat import OnPolicyRunner, checkpoint_iteration, next_iteration, set_next_iteration
-from legged_lab.tasks.episode_stats import RunLogger
-from legged_lab.tasks.registry import TaskError
+from legged_lab.envs.base.legged_robot_config import LeggedRobotCfgPPO, train_cfg_to_rsl_rl
+from legged_lab.runs.folders import RunError, experiment_dir, get_load_path, new_run_dir, run_name_of, save_configs
+from legged_lab.task_registry import TaskOptions
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
@@ -73,17 +74,17 @@ def atomic_save(obj, path: str | os.PathLike) -> None:
 
 
 def read_checkpoint(path: str | os.PathLike, map_location: str | None = None) -> dict:
-    """The state dict of an rsl-rl checkpoint; TaskError if the file is corrupt or not a checkpoint."""
+    """The state dict of an rsl-rl checkpoint; RunError if the file is corrupt or not a checkpoint."""
     try:
         state = torch.load(path, weights_only=False, map_location=map_location)
     except OSError as exc:
-        raise TaskError(f"cannot read checkpoint {path}: {exc.strerror or exc}") from exc
+        raise RunError(f"cannot read checkpoint {path}: {exc.strerror or exc}") from exc
     except Exception as exc:
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[0].split(". ")[0]
-        raise TaskError(f"checkpoint {path} is corrupt or truncated ({first[:120]}); "
+        raise RunError(f"checkpoint {path} is corrupt or truncated ({first[:120]}); "
                         "pick another with --checkpoint N") from exc
     if not isinstance(state, dict) or "actor_state_dict" not in state:
-        raise TaskError(f"{path} is not an rsl-rl checkpoint (no actor_state_dict); pick another with --checkpoint N")
+        raise RunError(f"{path} is not an rsl-rl checkpoint (no actor_state_dict); pick another with --checkpoint N")
     return state
 
 
@@ -161,7 +162,7 @@ class Runner(OnPolicyRunner):
             load_iteration = self.alg.load(state, load_cfg, strict)
         except (RuntimeError, KeyError, ValueError) as exc:
             first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
-            raise TaskError(
+            raise RunError(
                 f"checkpoint {path} does not fit this task's networks ({first[:160]}); "
                 "load a run trained with the same task and observation/network config"
             ) from exc
@@ -227,24 +228,29 @@ class Runner(OnPolicyRunner):
                 signal.signal(s, handler)
 
 
-RUN_STAMP = re.compile(r"\d{4}-\d{2}-\d{2}_\d{2}-\d{2}-\d{2}(?:_(?P<name>.*?))?(?:__\d+)?")
+def make_runner(env, task: str, options: TaskOptions | None = None, train_cfg: LeggedRobotCfgPPO | None = None,
+                write_logs: bool = True):
+    """Create the task's runner for ``env``. Returns (runner, train_cfg, log_dir or None).
 
-
-def new_run_dir(root: Path, run_name: str = "") -> Path:
-    """``<root>/<date>_<time>_<run_name>``, with ``__N`` appended if that folder exists (not created here)."""
-    stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
-    run_dir = root / (f"{stamp}_{run_name}" if run_name else stamp)
-    suffix = 1
-    while run_dir.exists():  # never write into an existing run
-        run_dir = run_dir.with_name(f"{run_dir.name.split('__')[0]}__{suffix}")
-        suffix += 1
-    return run_dir
-
-
-def run_name_of(run_dir: Path) -> str:
-    """The run name a run folder was made with: its train_cfg.json's, else its folder name after the date stamp."""
-    try:
-        return str(json.loads((run_dir / "train_cfg.json").read_text())["runner"]["run_name"] or "")
-    except (OSError, ValueError, KeyError, TypeError):
-        match = RUN_STAMP.fullmatch(run_dir.name)
-        return (match.group("name") or "") if match else run_dir.name
+    Without ``train_cfg`` the train config is the task's with ``options`` applied. Runs are written to
+    ``<options.log_root>/<experiment>/<date_time>_<run_name>/``. With ``runner.resume`` the newest (or named)
+    checkpoint is loaded first, and the run goes on in a new folder that keeps the parent's run name (unless
+    ``run_name`` is set) and records the checkpoint as ``resumed_from``. A checkpoint that cannot be loaded
+    raises RunError before anything is written.
+    """
+    if train_cfg is None:
+        _, train_cfg = task_registry.get_cfgs(task, options)
+    rsl_rl_cfg = train_cfg_to_rsl_rl(train_cfg)  # its errors come before anything is written
+    root = experiment_dir(train_cfg, options.log_root if options is not None else None)
+    resume_path = None
+    if train_cfg.runner.resume:
+        resume_path = get_load_path(root, train_cfg.runner.load_run, train_cfg.runner.checkpoint)
+        train_cfg.runner.run_name = train_cfg.runner.run_name or run_name_of(resume_path.parent)
+    log_dir = new_run_dir(root, train_cfg.runner.run_name) if write_logs else None
+    runner = Runner(env, rsl_rl_cfg, str(log_dir) if log_dir else None, device=str(env.device))
+    if resume_path is not None:
+        runner.resume_from(resume_path)
+        print(f"resumed from {resume_path}: iteration {runner.next_iteration} is next")
+    if log_dir is not None:
+        save_configs(log_dir, task_registry.resolve_name(task), env.cfg, train_cfg, str(env.device), resume_path)
+    return runner, train_cfg, log_dir

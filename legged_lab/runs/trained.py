@@ -1,0 +1,63 @@
+"""Load a trained run for play, evaluation and export."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+from legged_lab import task_registry
+from legged_lab.runs.folders import RunError, experiment_dir, get_load_path, load_task_file_of_run
+from legged_lab.runs.runner import make_runner
+from legged_lab.task_registry import TaskOptions
+
+
+@dataclasses.dataclass
+class TrainedPolicy:
+    env: object
+    runner: object
+    policy: object  # rsl-rl MLPModel in eval mode: policy(obs TensorDict) -> actions
+    checkpoint: Path
+
+    @property
+    def run_dir(self) -> Path:
+        return self.checkpoint.parent
+
+
+def judged_cfgs(task: str, options: TaskOptions, keep_training_aids: bool = False):
+    """The task's env and train configs as play and evaluation use them: without the training aids its
+    env class names (``without_training_aids``), then ``options`` (which win). A task no loaded file
+    registers is looked up in the runs, which record the config file that registered it."""
+    load_task_file_of_run(task, options)
+    env_cfg, train_cfg = task_registry.get_cfgs(task)
+    if not keep_training_aids:
+        task_registry.get_task(task).env_class.without_training_aids(env_cfg)
+    task_registry.apply_options(env_cfg, train_cfg, options)
+    return env_cfg, train_cfg
+
+
+def load_trained(task: str, options: TaskOptions, prepare_env_cfg: Callable | None = None,
+                 keep_training_aids: bool = False) -> TrainedPolicy:
+    """Build the task's env (``judged_cfgs``, then ``prepare_env_cfg(env_cfg)``) and load the checkpoint that
+    ``options`` name (by default the newest run's newest) into a runner. ``keep_training_aids`` runs it in the
+    training configuration instead (analyses)."""
+    env_cfg, train_cfg = judged_cfgs(task, options, keep_training_aids)
+    train_cfg.runner.resume = False
+    root = experiment_dir(train_cfg, options.log_root)
+    path = get_load_path(root, train_cfg.runner.load_run, train_cfg.runner.checkpoint)
+    saved = path.parent / "train_cfg.json"
+    name = task_registry.resolve_name(task)
+    if saved.is_file():
+        trained_for = json.loads(saved.read_text()).get("task")
+        if trained_for and trained_for != name:
+            raise RunError(f"run {path.parent} was trained for task '{trained_for}', not '{name}'; "
+                           f"pass --task={trained_for}")
+    if prepare_env_cfg is not None:
+        prepare_env_cfg(env_cfg)
+    env, _ = task_registry.make_env(task, options, env_cfg=env_cfg, seed=train_cfg.seed)
+    runner, _, _ = make_runner(env, task, options, train_cfg=train_cfg, write_logs=False)
+    runner.load(str(path))  # RunError: corrupt, or not this task's networks
+    policy = runner.get_inference_policy(str(env.device))
+    print(f"loaded {path}")
+    return TrainedPolicy(env, runner, policy, path)
