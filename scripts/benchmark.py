@@ -232,7 +232,7 @@ def plot_results(results: list[dict], path: Path, card: str) -> None:
     plt.close(fig)
 
 
-def main() -> None:
+def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--task", nargs="+", default=["anymal_flat"])
     p.add_argument("--num_envs", nargs="+", type=int, default=[1024, 4096, 16384])
@@ -244,7 +244,10 @@ def main() -> None:
                    help="what to measure; 'physics' alone skips the env, policy and training")
     p.add_argument("--profile", action="store_true", help="also split an env step's kernel time (physics vs torch)")
     p.add_argument("--out", default=str(DEFAULT_OUT), help="folder for the JSON and PNG (default: %(default)s)")
-    args = p.parse_args()
+    return p
+
+
+def run(args) -> None:
     stages = tuple(s for s in STAGES if s in args.stages)
     device = args.device or task_registry.default_device()
     if device.startswith("cuda"):
@@ -305,5 +308,10 @@ def main() -> None:
     print(f"wrote {json_path}")
 
 
+def main(argv=None) -> None:
+    args = build_parser().parse_args(argv)
+    run_or_exit(lambda: run(args))  # a bad task or --set key: one line, exit 2, nothing written
+
+
 if __name__ == "__main__":
-    run_or_exit(main)  # a bad task or --set key: one line, exit 2, nothing written
+    main()

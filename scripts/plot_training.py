@@ -36,12 +36,12 @@ def summarize_run(run_dir: Path, scalars: dict, tags: list[str]) -> dict:
     return out
 
 
-def main() -> None:
+def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("runs", nargs="+", help="run folders, optionally as label=folder")
     p.add_argument("--tags", nargs="+", default=DEFAULT_TAGS)
     p.add_argument("-o", "--output", help="PNG path (default: <first run>/plots/training.png)")
-    args = p.parse_args()
+    args = p.parse_args(argv)
     runs = {}
     for item in args.runs:
         label, _, folder = item.rpartition("=")

@@ -24,7 +24,7 @@ from importlib import metadata
 from pathlib import Path
 
 from legged_lab.runs.time_to_walk import first_crossings
-from legged_lab.utils.cli import run_or_exit
+from legged_lab.utils.cli import fail, run_or_exit
 
 TRAIN = Path(__file__).resolve().with_name("train.py")
 SETUP_LINE = re.compile(r"logging to (?P<dir>.+?)\s+\(set-up took (?P<s>[0-9.]+) s\)")
@@ -87,7 +87,7 @@ def main(argv=None) -> None:
                    help="JSON of the results (default: logs/benchmarks/time_to_walk_<task>.json)")
     args = p.parse_args(argv)
     if any(not 0 < t <= 1 for t in args.thresholds):
-        raise SystemExit("error: --thresholds are fractions of the term's scale, in (0, 1]")
+        fail("--thresholds are fractions of the term's scale, in (0, 1]")
     extra = (["--device", args.device] if args.device else []) + (
         ["--max_iterations", str(args.max_iterations)] if args.max_iterations is not None else [])
     for item in args.set:

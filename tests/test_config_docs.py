@@ -50,6 +50,41 @@ def test_check_flag_fails_in_one_line_on_a_stale_page(tmp_path, monkeypatch, cap
     script.main(["--check"])  # current: exits normally
 
 
+MY_ROBOT = """
+from legged_lab.envs.base.legged_robot import LeggedRobot
+from legged_lab.task_registry import register
+from legged_lab.configs.anymal_c import AnymalCFlatCfg, AnymalCFlatCfgPPO
+
+
+class MyRobotCfg(AnymalCFlatCfg):
+    class rewards(AnymalCFlatCfg.rewards):
+        class scales(AnymalCFlatCfg.rewards.scales):
+            stand_still = -0.5  # stands when told to
+
+
+register("my_robot", LeggedRobot, MyRobotCfg, AnymalCFlatCfgPPO)
+"""
+
+
+def test_a_users_config_file_gets_its_task_section_in_a_page_of_its_own(tmp_path):
+    """An installed legged_lab has no docs/ folder: the page goes where -o says, with the user's tasks."""
+    import subprocess
+    import sys
+
+    config_file = tmp_path / "my_robot.py"
+    config_file.write_text(MY_ROBOT)
+    page = tmp_path / "reference.md"
+    script = str(ROOT / "scripts" / "config_docs.py")
+    subprocess.run([sys.executable, script, "--config_file", str(config_file), "-o", str(page)], check=True,
+                   capture_output=True, timeout=300)
+    text = page.read_text()
+    assert "`my_robot`" in text and "| `rewards.scales.stand_still` |" in text and "stands when told to" in text
+    assert text.startswith(config_docs.INTRO.splitlines()[0])
+    missing = subprocess.run([sys.executable, script, "-o", str(tmp_path / "no_such_folder" / "page.md")],
+                             capture_output=True, text=True, timeout=300)
+    assert missing.returncode == 2 and missing.stderr.count("\n") == 1 and "pass -o/--output" in missing.stderr
+
+
 def test_page_lists_every_task_and_the_added_fields():
     page = config_docs.DOC_PATH.read_text()
     for name in task_registry.task_names():

@@ -75,6 +75,9 @@ def test_commands_point_at_the_scripts(wheel, names):
     for target in commands.values():
         module, function = target.split(":")
         assert function == "main" and f"{module.replace('.', '/')}.py" in names, target
+    # scripts/ holds the commands: each of its files is one
+    scripts = {f"legged_lab.scripts.{p.stem}:main" for p in (ROOT / "scripts").glob("*.py") if p.stem != "__init__"}
+    assert set(commands.values()) == scripts, sorted(scripts ^ set(commands.values()))
 
 
 def test_installed_wheel_finds_its_robot_files_and_logs_under_the_working_directory(wheel, tmp_path):

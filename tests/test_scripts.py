@@ -1,4 +1,5 @@
-"""End-to-end: the scripts as a user runs them (train, play, export, errors, a user's own robot file)."""
+"""End-to-end: the scripts as a user runs them (train, play, export, errors, a user's own robot file), and the
+CubeBot study of benchmarks/."""
 
 from __future__ import annotations
 
@@ -14,10 +15,11 @@ from legged_lab.algorithms.rsl_rl_compat import TAGS
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "scripts"
+BENCHMARKS = ROOT / "benchmarks"
 
 
-def run_script(name: str, *args: str, check: bool = True) -> subprocess.CompletedProcess:
-    result = subprocess.run([sys.executable, str(SCRIPTS / name), *args], capture_output=True, text=True,
+def run_script(name: str, *args: str, check: bool = True, folder: Path = SCRIPTS) -> subprocess.CompletedProcess:
+    result = subprocess.run([sys.executable, str(folder / name), *args], capture_output=True, text=True,
                             cwd=ROOT, timeout=600)
     if check and result.returncode != 0:
         raise AssertionError(f"{name} {' '.join(args)} failed ({result.returncode}):\n{result.stderr[-3000:]}")
@@ -245,7 +247,8 @@ def test_cubebot_study_trains_the_four_presets_and_writes_one_table(tmp_path):
     import csv
 
     out = run_script("cubebot_study.py", "--parallel", "--max_iterations=1", "--num_envs=4", "--episodes=4",
-                     "--device=cpu", f"--log_root={tmp_path / 'logs'}", f"--output={tmp_path / 'study'}")
+                     "--device=cpu", f"--log_root={tmp_path / 'logs'}", f"--output={tmp_path / 'study'}",
+                     folder=BENCHMARKS)
     assert re.search(r"training: m=0 \S+, m=0.1 \S+, m=0.5 \S+, m=1 0/1", out.stdout), out.stdout
     rows = list(csv.DictReader((tmp_path / "study.csv").open()))
     assert [float(r["multiplier"]) for r in rows] == [0.0, 0.1, 0.5, 1.0]
@@ -291,7 +294,8 @@ def test_benchmark_prints_one_table_and_writes_json_and_plot(tmp_path):
 
 def test_cubebot_study_mistyped_key_is_one_line_before_any_training(tmp_path):
     result = run_script("cubebot_study.py", "--set", "rewards.scales.corner_heigt=1", "--device", "cpu",
-                        "--log_root", str(tmp_path / "logs"), "--output", str(tmp_path / "study"), check=False)
+                        "--log_root", str(tmp_path / "logs"), "--output", str(tmp_path / "study"), check=False,
+                        folder=BENCHMARKS)
     assert result.returncode == 2 and "did you mean rewards.scales.corner_height" in result.stderr, result.stderr
     assert len(result.stderr.strip().splitlines()) == 1 and not list(tmp_path.iterdir())
 

@@ -1,7 +1,7 @@
 """The CubeBot write-up's penalty-multiplier study: train, evaluate and compare four policies.
 
-    python scripts/cubebot_study.py                        # train the four presets, then evaluate
-    python scripts/cubebot_study.py --skip_training        # evaluate the newest run of each preset
+    python benchmarks/cubebot_study.py                        # train the four presets, then evaluate
+    python benchmarks/cubebot_study.py --skip_training        # evaluate the newest run of each preset
 
 Each multiplier m in 0, 0.1, 0.5, 1.0 is the task ``cubebot_penalty_<m>`` (configs/cubebot.py).
 Prints multiplier vs average accumulated wheel-speed penalty (sum over an episode of the
@@ -23,7 +23,7 @@ from legged_lab.configs.cubebot import PENALTY_MULTIPLIERS
 from legged_lab.utils.cli import run_or_exit
 from legged_lab.utils.config import apply_overrides
 
-SCRIPTS = Path(__file__).resolve().parent
+SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"  # train.py and evaluate.py, run as a user does
 
 
 def _task(m: float) -> str:
