@@ -20,9 +20,9 @@ select_gl_backend()  # before mujoco is imported
 from pathlib import Path  # noqa: E402
 
 from legged_lab import task_registry  # noqa: E402
+from legged_lab.robots.dof_test import format_table, run_dof_test  # noqa: E402
 from legged_lab.runs.folders import DEFAULT_LOG_ROOT  # noqa: E402
 from legged_lab.task_registry import TaskOptions  # noqa: E402
-from legged_lab.tools.dof_test import format_table, run_dof_test  # noqa: E402
 from legged_lab.utils.cli import build_parser, fail, parse_args, run_or_exit  # noqa: E402
 
 

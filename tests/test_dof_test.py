@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from legged_lab import task_registry
-from legged_lab.tools.dof_test import profile, run_dof_test
+from legged_lab.robots.dof_test import profile, run_dof_test
 
 ROOT = Path(__file__).resolve().parents[1]
 SECONDS = 0.5  # per joint: short, but long enough for every joint to follow its sweep
