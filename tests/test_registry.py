@@ -192,3 +192,25 @@ def test_the_run_seed_comes_from_seed_or_set_alike(monkeypatch):
         with pytest.raises(Seeded):
             task_registry.make_env("anymal_flat", options)
     assert seeded == [5, 5, task_registry.get_cfgs("anymal_flat")[1].seed]
+
+
+def test_the_command_line_becomes_task_options_that_set_both_configs():
+    from legged_lab.utils.cli import build_parser
+
+    args = build_parser("test").parse_args([
+        "--task=cubebot", "--num_envs=7", "--seed=3", "--max_iterations=9", "--run_name=walk", "--load_run=old",
+        "--checkpoint=4", "--resume", "--device=cpu", "--log_root=/tmp/runs",
+        "--set", "rewards.scales.wheel_speed=-1", "--set", "train.runner.save_interval=2"])
+    options = TaskOptions.from_args(args)
+    assert options == TaskOptions(device="cpu", num_envs=7, seed=3, max_iterations=9, run_name="walk",
+                                  load_run="old", checkpoint=4, resume=True, log_root="/tmp/runs",
+                                  overrides=("rewards.scales.wheel_speed=-1", "train.runner.save_interval=2"))
+    env_cfg, train_cfg = task_registry.get_cfgs("cubebot", options)
+    runner = train_cfg.runner
+    assert (env_cfg.env.num_envs, train_cfg.seed, env_cfg.rewards.scales.wheel_speed) == (7, 3, -1)
+    assert (runner.max_iterations, runner.run_name, runner.load_run, runner.checkpoint, runner.resume,
+            runner.save_interval) == (9, "walk", "old", 4, True, 2)
+    assert task_registry.get_cfgs("cubebot", TaskOptions(device="cpu"))[0].env.num_envs == env_cfg.env.num_envs_cpu
+    untouched = task_registry.get_cfgs("cubebot")  # no options: the registered configs
+    assert untouched[0].env.num_envs == task_registry.get_task("cubebot").env_cfg.env.num_envs
+    assert untouched[1].runner.run_name == task_registry.get_task("cubebot").train_cfg.runner.run_name

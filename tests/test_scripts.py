@@ -3,6 +3,7 @@ CubeBot study of benchmarks/."""
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -169,6 +170,21 @@ def test_readme_example_registers_and_trains(tmp_path):
     run = next((tmp_path / "logs" / "my_robot").iterdir())
     assert (run / "model_0.pt").is_file()
     assert '"lin_vel_x": [\n        0.0,\n        1.5\n      ]' in (run / "env_cfg.json").read_text()
+
+
+def test_readme_python_example_trains_with_its_options(tmp_path):
+    readme = (ROOT / "README.md").read_text()
+    match = re.search(r"<!-- example: python_api -->\s*```python\n(.*?)```", readme, re.S)
+    assert match, "README lost its Python example"
+    code = match.group(1) + "print(env_cfg.env.num_envs, env_cfg.rewards.scales.torques, log_dir.resolve())\n"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])}
+    result = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
+                            timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    num_envs, torques, log_dir = result.stdout.strip().splitlines()[-1].split()
+    assert (int(num_envs), float(torques)) == (8, -1e-4)
+    assert Path(log_dir).parent == tmp_path / "logs" / "flat_anymal_c"
+    assert (Path(log_dir) / "model_1.pt").is_file()  # the second and last iteration
 
 
 @pytest.mark.parametrize("task", ["anymal_flat", "cubebot"])
