@@ -5,13 +5,12 @@
 
 Each seed runs ``scripts/train.py --task=<task> --headless --seed N`` in a fresh process, as a user would,
 timed from just before that process starts. After it ends, the run's tensorboard events give, for every
-threshold, the first iteration whose ``Episode_Reward/tracking_lin_vel`` reaches that fraction of the
-term's scale (rsl-rl logs the episode sum per second of episode, so perfect tracking logs the scale), its
-wall time from the start and the env steps taken until then. The set-up time is the one train.py prints
-(from the start of the env build to the first iteration), after its imports and start-up (Python, torch,
-Warp, MuJoCo Warp; train.py prints both). The JSON (--out) holds every seed's numbers,
-the card, the package versions and the commands; a PNG beside it plots every seed's tracking against the
-seconds since its command, with the thresholds.
+threshold, the first iteration whose ``Episode_Reward/tracking_lin_vel`` reaches that fraction of the term's
+scale (legged_lab.runs.time_to_walk), its wall time from the start and the env steps taken until then. The
+set-up time is the one train.py prints (from the start of the env build to the first iteration), after its
+imports and start-up (Python, torch, Warp, MuJoCo Warp; train.py prints both). The JSON (--out) holds every
+seed's numbers, the card, the package versions and the commands; a PNG beside it plots every seed's tracking
+against the seconds since its command, with the thresholds.
 """
 
 from __future__ import annotations
@@ -26,45 +25,12 @@ import time
 from importlib import metadata
 from pathlib import Path
 
-import numpy as np
+from legged_lab.runs.time_to_walk import first_crossings, plot
+from legged_lab.utils.cli import fail, run_or_exit
 
-TAG = "Episode_Reward/tracking_lin_vel"
 TRAIN = Path(__file__).resolve().with_name("train.py")
 SETUP_LINE = re.compile(r"logging to (?P<dir>.+?)\s+\(set-up took (?P<s>[0-9.]+) s"
                         r"(; (?P<imports>[0-9.]+) s of imports and start-up before it)?\)")
-
-
-def read_tracking(run_dir: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(iterations, values, wall times) of the run's tracking term, from its tensorboard events."""
-    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
-
-    acc = EventAccumulator(str(run_dir), size_guidance={"scalars": 0})
-    acc.Reload()
-    if TAG not in acc.Tags().get("scalars", []):
-        raise SystemExit(f"error: {run_dir} logged no {TAG}: time_to_walk needs a velocity-tracking task")
-    events = acc.Scalars(TAG)
-    return (np.array([e.step for e in events]), np.array([e.value for e in events]),
-            np.array([e.wall_time for e in events]))
-
-
-def first_crossings(run_dir: Path, start: float, thresholds: list[float]) -> dict:
-    """For each threshold: the first iteration at or above it, its wall time from ``start`` and env steps."""
-    env_cfg = json.loads((run_dir / "env_cfg.json").read_text())
-    train_cfg = json.loads((run_dir / "train_cfg.json").read_text())
-    scale = float(env_cfg["rewards"]["scales"]["tracking_lin_vel"])
-    steps_per_iteration = int(env_cfg["env"]["num_envs"]) * int(train_cfg["runner"]["num_steps_per_env"])
-    iterations, values, wall = read_tracking(run_dir)
-    fraction = values / scale
-    out = {"final_fraction": float(fraction[-1]), "iterations": int(iterations[-1]) + 1}
-    for threshold in thresholds:
-        hit = np.nonzero(fraction >= threshold)[0]
-        if len(hit):
-            i = hit[0]
-            out[f"{threshold:g}"] = {"iteration": int(iterations[i]), "wall_s": float(wall[i] - start),
-                                     "env_steps": (int(iterations[i]) + 1) * steps_per_iteration}
-        else:
-            out[f"{threshold:g}"] = None
-    return out
 
 
 def run_seed(task: str, seed: int, extra: list[str], log_root: Path, thresholds: list[float]) -> dict:
@@ -88,38 +54,8 @@ def run_seed(task: str, seed: int, extra: list[str], log_root: Path, thresholds:
         raise SystemExit(f"error: seed {seed}: train.py exited with {code}")
     result = {"seed": seed, "command": " ".join(command), "started_at": start, "imports_s": imports_s,
               "setup_s": setup_s, "total_s": total, "run": str(run_dir)}
-    result.update(first_crossings(run_dir, start, thresholds))
+    result.update(run_or_exit(lambda: first_crossings(run_dir, start, thresholds)))
     return result
-
-
-def tracking_curve(result: dict) -> tuple[np.ndarray, np.ndarray]:
-    """(seconds since the command, tracking as a fraction of its scale) of one seed's run."""
-    run_dir = Path(result["run"])
-    scale = float(json.loads((run_dir / "env_cfg.json").read_text())["rewards"]["scales"]["tracking_lin_vel"])
-    _, values, wall = read_tracking(run_dir)
-    return wall - result["started_at"], values / scale
-
-
-def plot(results: list[dict], thresholds: list[float], title: str, path: Path) -> None:
-    """Each seed's tracking (fraction of the term's scale) against the seconds since its command."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for r in results:
-        ax.plot(*tracking_curve(r), label=f"seed {r['seed']}")
-    for t in thresholds:
-        ax.axhline(t, color="0.5", ls="--", lw=0.8)
-    ax.set_xlabel("seconds since the command")
-    ax.set_ylabel("tracking_lin_vel / its scale")
-    ax.set_ylim(0, 1)
-    ax.set_title(title)
-    ax.legend(loc="lower right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def versions() -> dict:
@@ -156,7 +92,7 @@ def main(argv=None) -> None:
                    help="JSON of the results (default: logs/benchmarks/time_to_walk_<task>.json)")
     args = p.parse_args(argv)
     if any(not 0 < t <= 1 for t in args.thresholds):
-        raise SystemExit("error: --thresholds are fractions of the term's scale, in (0, 1]")
+        fail("--thresholds are fractions of the term's scale, in (0, 1]")
     extra = (["--device", args.device] if args.device else []) + (
         ["--max_iterations", str(args.max_iterations)] if args.max_iterations is not None else [])
     for item in args.set:

@@ -1,7 +1,9 @@
-"""End-to-end: the scripts as a user runs them (train, play, export, errors, a user's own robot file)."""
+"""End-to-end: the scripts as a user runs them (train, play, export, errors, a user's own robot file), and the
+CubeBot study of benchmarks/."""
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -14,10 +16,11 @@ from legged_lab.algorithms.rsl_rl_compat import TAGS
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "scripts"
+BENCHMARKS = ROOT / "benchmarks"
 
 
-def run_script(name: str, *args: str, check: bool = True) -> subprocess.CompletedProcess:
-    result = subprocess.run([sys.executable, str(SCRIPTS / name), *args], capture_output=True, text=True,
+def run_script(name: str, *args: str, check: bool = True, folder: Path = SCRIPTS) -> subprocess.CompletedProcess:
+    result = subprocess.run([sys.executable, str(folder / name), *args], capture_output=True, text=True,
                             cwd=ROOT, timeout=600)
     if check and result.returncode != 0:
         raise AssertionError(f"{name} {' '.join(args)} failed ({result.returncode}):\n{result.stderr[-3000:]}")
@@ -59,14 +62,10 @@ def test_play_loads_exports_records_and_torchscript_matches_actor(trained_run):
     assert (trained_run / "videos" / "play_1_sheet.png").stat().st_size > 50_000  # the contact sheet of frames
 
     # The exported TorchScript policy reproduces the actor's deterministic actions.
-    from types import SimpleNamespace
+    from legged_lab.runs.trained import load_trained
+    from legged_lab.task_registry import TaskOptions
 
-    from legged_lab.tasks.inference import load_trained
-
-    args = SimpleNamespace(task="anymal_flat", log_root=str(log_root), device="cpu", num_envs=3, seed=0,
-                           headless=True, load_run=None, checkpoint=None, set=[], resume=False,
-                           max_iterations=None, experiment_name=None, run_name=None)
-    trained = load_trained(args)
+    trained = load_trained("anymal_flat", TaskOptions(log_root=log_root, device="cpu", num_envs=3, seed=0))
     env = trained.env
     obs = env.get_observations()
     for _ in range(3):
@@ -128,7 +127,7 @@ def test_missing_run_and_incompatible_checkpoint(trained_run, tmp_path):
 
 BUGGY_TERM = """
 from legged_lab.envs.base.legged_robot import LeggedRobot
-from legged_lab.tasks.registry import register
+from legged_lab.task_registry import register
 from legged_lab.configs.anymal_c import AnymalCFlatCfg, AnymalCFlatCfgPPO
 
 
@@ -173,17 +172,32 @@ def test_readme_example_registers_and_trains(tmp_path):
     assert '"lin_vel_x": [\n        0.0,\n        1.5\n      ]' in (run / "env_cfg.json").read_text()
 
 
+def test_readme_python_example_trains_with_its_options(tmp_path):
+    readme = (ROOT / "README.md").read_text()
+    match = re.search(r"<!-- example: python_api -->\s*```python\n(.*?)```", readme, re.S)
+    assert match, "README lost its Python example"
+    code = match.group(1) + "print(env_cfg.env.num_envs, env_cfg.rewards.scales.torques, log_dir.resolve())\n"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])}
+    result = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
+                            timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    num_envs, torques, log_dir = result.stdout.strip().splitlines()[-1].split()
+    assert (int(num_envs), float(torques)) == (8, -1e-4)
+    assert Path(log_dir).parent == tmp_path / "logs" / "flat_anymal_c"
+    assert (Path(log_dir) / "model_1.pt").is_file()  # the second and last iteration
+
+
 @pytest.mark.parametrize("task", ["anymal_flat", "cubebot"])
 def test_exported_mjcf_opens_in_mujoco_with_the_same_model(task, tmp_path):
     import mujoco
 
+    from legged_lab import task_registry
     from legged_lab.robots.description import build_robot
-    from legged_lab.tasks import registry
 
     path = tmp_path / f"{task}.xml"
     run_script("export_mjcf.py", f"--task={task}", f"--output={path}")
     loaded = mujoco.MjModel.from_xml_path(str(path))
-    cfg, _ = registry.get_cfgs(task)
+    cfg, _ = task_registry.get_cfgs(task)
     built = build_robot(cfg.asset, cfg.sim, cfg.terrain).model
     assert (loaded.nbody, loaded.njnt, loaded.nu, loaded.ngeom) == (built.nbody, built.njnt, built.nu, built.ngeom)
     assert abs(loaded.body_mass.sum() - built.body_mass.sum()) < 1e-4  # MJCF prints 6 significant digits
@@ -210,13 +224,13 @@ def test_evaluate_writes_its_table_and_judges_cubebot_without_corner_starts(tmp_
     """evaluate.py on a (1-iteration) cubebot run writes CSV and JSON; corner starts, a training aid of the
     task's config, are off in the env it evaluates (and plays) in."""
     import json
-    from types import SimpleNamespace
 
-    from legged_lab.tasks import registry
-    from legged_lab.tasks.inference import load_trained
+    from legged_lab import task_registry
+    from legged_lab.runs.trained import load_trained
+    from legged_lab.task_registry import TaskOptions
     from legged_lab.utils.math import quat_rotate
 
-    assert registry.get_cfgs("cubebot")[0].init_state.corner_start_fraction == 0.25  # what training uses
+    assert task_registry.get_cfgs("cubebot")[0].init_state.corner_start_fraction == 0.25  # what training uses
     run_script("train.py", "--task=cubebot", "--num_envs=8", "--max_iterations=1", "--device=cpu",
                f"--log_root={tmp_path}", "--headless")
     out = run_script("evaluate.py", "--task=cubebot", "--episodes=8", "--num_envs=8", "--device=cpu",
@@ -229,20 +243,18 @@ def test_evaluate_writes_its_table_and_judges_cubebot_without_corner_starts(tmp_
     assert {row["quantity"] for row in saved["results"]} >= {"corner_height/second_half_mean", "standing_on_corner"}
     assert (run / "evaluation_0.csv").read_text().startswith("quantity,mean,std,episodes")
 
-    args = SimpleNamespace(task="cubebot", log_root=str(tmp_path), device="cpu", num_envs=64, seed=0,
-                           headless=True, load_run=None, checkpoint=None, set=[], resume=False,
-                           max_iterations=None, experiment_name=None, run_name=None)
-    env = load_trained(args).env
+    options = TaskOptions(log_root=tmp_path, device="cpu", num_envs=64, seed=0)
+    env = load_trained("cubebot", options).env
     assert env.cfg.init_state.corner_start_fraction == 0.0
     up = env.corner_offsets[0] / env.corner_offsets[0].norm()
     # Corner 0 within 0.3 rad of straight up: ~16 of 64 worlds with corner starts (tilt N(0, 0.1) rad), ~1.4
     # with uniformly random orientations (probability 0.022 each).
     near_up = int((quat_rotate(env.root_quat, up.expand(64, 3))[:, 2] > 0.955).sum())
     assert near_up < 6, near_up
-    args.set, args.num_envs = ["init_state.corner_start_fraction=1.0"], 4  # asked for on the command line: kept
-    assert load_trained(args).env.cfg.init_state.corner_start_fraction == 1.0
-    args.set = []  # analyses in the training configuration keep the aids
-    assert load_trained(args, keep_training_aids=True).env.cfg.init_state.corner_start_fraction == 0.25
+    asked = options.replace(overrides=["init_state.corner_start_fraction=1.0"], num_envs=4)  # on the command line
+    assert load_trained("cubebot", asked).env.cfg.init_state.corner_start_fraction == 1.0  # kept
+    options = options.replace(num_envs=4)  # analyses in the training configuration keep the aids
+    assert load_trained("cubebot", options, keep_training_aids=True).env.cfg.init_state.corner_start_fraction == 0.25
 
 
 def test_cubebot_study_trains_the_four_presets_and_writes_one_table(tmp_path):
@@ -251,7 +263,8 @@ def test_cubebot_study_trains_the_four_presets_and_writes_one_table(tmp_path):
     import csv
 
     out = run_script("cubebot_study.py", "--parallel", "--max_iterations=1", "--num_envs=4", "--episodes=4",
-                     "--device=cpu", f"--log_root={tmp_path / 'logs'}", f"--output={tmp_path / 'study'}")
+                     "--device=cpu", f"--log_root={tmp_path / 'logs'}", f"--output={tmp_path / 'study'}",
+                     folder=BENCHMARKS)
     assert re.search(r"training: m=0 \S+, m=0.1 \S+, m=0.5 \S+, m=1 0/1", out.stdout), out.stdout
     rows = list(csv.DictReader((tmp_path / "study.csv").open()))
     assert [float(r["multiplier"]) for r in rows] == [0.0, 0.1, 0.5, 1.0]
@@ -297,7 +310,8 @@ def test_benchmark_prints_one_table_and_writes_json_and_plot(tmp_path):
 
 def test_cubebot_study_mistyped_key_is_one_line_before_any_training(tmp_path):
     result = run_script("cubebot_study.py", "--set", "rewards.scales.corner_heigt=1", "--device", "cpu",
-                        "--log_root", str(tmp_path / "logs"), "--output", str(tmp_path / "study"), check=False)
+                        "--log_root", str(tmp_path / "logs"), "--output", str(tmp_path / "study"), check=False,
+                        folder=BENCHMARKS)
     assert result.returncode == 2 and "did you mean rewards.scales.corner_height" in result.stderr, result.stderr
     assert len(result.stderr.strip().splitlines()) == 1 and not list(tmp_path.iterdir())
 

@@ -1,4 +1,4 @@
-"""scripts/time_to_walk.py reads the first iteration at each threshold, its wall time and env steps from a run."""
+"""legged_lab.runs.time_to_walk reads the first iteration at each threshold, its wall time and env steps from a run."""
 
 import json
 import subprocess
@@ -7,7 +7,7 @@ import sys
 import numpy as np
 from torch.utils.tensorboard import SummaryWriter
 
-from scripts.time_to_walk import first_crossings, plot, tracking_curve
+from legged_lab.runs.time_to_walk import first_crossings, plot, tracking_curve
 
 
 def _logged_run(tmp_path, start):

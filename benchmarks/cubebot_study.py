@@ -1,7 +1,7 @@
 """The CubeBot write-up's penalty-multiplier study: train, evaluate and compare four policies.
 
-    python scripts/cubebot_study.py                        # train the four presets, then evaluate
-    python scripts/cubebot_study.py --skip_training        # evaluate the newest run of each preset
+    python benchmarks/cubebot_study.py                        # train the four presets, then evaluate
+    python benchmarks/cubebot_study.py --skip_training        # evaluate the newest run of each preset
 
 Each multiplier m in 0, 0.1, 0.5, 1.0 is the task ``cubebot_penalty_<m>`` (configs/cubebot.py).
 Prints multiplier vs average accumulated wheel-speed penalty (sum over an episode of the
@@ -18,12 +18,12 @@ import sys
 import time
 from pathlib import Path
 
+from legged_lab import task_registry
 from legged_lab.configs.cubebot import PENALTY_MULTIPLIERS
-from legged_lab.tasks import registry
 from legged_lab.utils.cli import run_or_exit
 from legged_lab.utils.config import apply_overrides
 
-SCRIPTS = Path(__file__).resolve().parent
+SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"  # train.py and evaluate.py, run as a user does
 
 
 def _task(m: float) -> str:
@@ -32,7 +32,7 @@ def _task(m: float) -> str:
 
 def _check_overrides(overrides: list[str]) -> None:
     """A mistyped --set fails here, in one line, before four trainings start."""
-    env_cfg, train_cfg = registry.get_cfgs(_task(PENALTY_MULTIPLIERS[0]))
+    env_cfg, train_cfg = task_registry.get_cfgs(_task(PENALTY_MULTIPLIERS[0]))
     apply_overrides(env_cfg, train_cfg, list(overrides))
 
 
