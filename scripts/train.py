@@ -37,9 +37,6 @@ from legged_lab.utils import distributed
 from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
 from legged_lab.utils.progress import seconds_since_process_start
 from legged_lab.utils.validation import check_values
-from legged_lab.viewer.training import FIX as VIEWER_FIX
-from legged_lab.viewer.training import watch_training
-from legged_lab.viewer.window import require_display
 
 
 def train(task: str, options: TaskOptions, headless: bool = True, multi_gpu: bool = False) -> None:
@@ -50,7 +47,11 @@ def train(task: str, options: TaskOptions, headless: bool = True, multi_gpu: boo
     check_values(train_cfg, TRAIN_RULES)  # before the env is built: a bad --max_iterations fails at once
     options = distributed.configure(options, train_cfg, info)
     watching = not headless and info.is_main
-    if watching:
+    if watching:  # the viewer's modules load GLFW: imported only when drawn, a quarter second less start-up
+        from legged_lab.viewer.training import FIX as VIEWER_FIX
+        from legged_lab.viewer.training import watch_training
+        from legged_lab.viewer.window import require_display
+
         require_display(VIEWER_FIX)  # before anything is built
     options = options.replace(device=options.resolved_device)
     if options.device == "cpu":
