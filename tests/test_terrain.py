@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 import torch
+import warp as wp
 from conftest import make_deterministic
 
 from legged_lab import task_registry
@@ -159,6 +160,11 @@ def test_rough_env_spawns_stands_and_scans(rough_env):
         assert torch.all(env.root_pos[:, 2] > env.env_origins[:, 2] + 0.3)
     assert int(env.sim.overflowed_worlds()) == 0
     assert not env.reset_buf.any()
+    # Every foot contact takes the ground's solref (terrain.solref), not a mix with the robot's.
+    n = int(env.sim.num_contacts[0])
+    solref = wp.to_torch(env.sim.d.contact.solref)[:n]
+    assert n >= 4 * 4
+    torch.testing.assert_close(solref, torch.tensor(env.cfg.terrain.solref).expand(n, 2), atol=1e-6, rtol=0)
     # Standing on the flat platform every scan point sees the platform.
     scan = env.obs_dict["policy"][:, 48:]
     want = torch.clip(env.root_pos[:, 2:3] - 0.5 - env.env_origins[:, 2:3], -1, 1) * 5.0

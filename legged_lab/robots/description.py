@@ -429,6 +429,11 @@ def _add_scene(spec: mujoco.MjSpec, terrain_cfg):
     return terrain
 
 
+# MuJoCo weighs two geoms' solref by their solmix: against the robot's 1, the ground's value is the contact's
+# (to 1e-6).
+GROUND_SOLMIX = 1e6
+
+
 def _add_heightfield(spec: mujoco.MjSpec, terrain_cfg):
     """The generated terrain as a MuJoCo hfield geom named "floor".
 
@@ -455,6 +460,7 @@ def _add_heightfield(spec: mujoco.MjSpec, terrain_cfg):
     spec.worldbody.add_geom(
         name="floor", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain", pos=[cx, cy, lo], material="grid",
         friction=[terrain_cfg.static_friction, 0.005, 0.0001], contype=0, conaffinity=1, condim=3,
+        solref=list(terrain_cfg.solref), solmix=GROUND_SOLMIX,
     )
     return terrain
 

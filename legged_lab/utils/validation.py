@@ -52,6 +52,8 @@ QUATERNION = Allowed("a list of 4 numbers (w, x, y, z), not all 0",
 RANGE = Allowed("a list [low, high] of 2 numbers with low <= high", lambda v: _is_vector(v, 2) and v[0] <= v[1])
 NON_NEGATIVE_RANGE = Allowed("a list [low, high] of 2 numbers with 0 <= low <= high",
                              lambda v: _is_vector(v, 2) and 0 <= v[0] <= v[1])
+SOLREF = Allowed("a list [time constant, damping ratio] of 2 numbers > 0",
+                 lambda v: _is_vector(v, 2) and v[0] > 0 and v[1] > 0)
 POSITIVE_INTS = Allowed("a list of integers >= 1",
                         lambda v: isinstance(v, (list, tuple)) and all(_is_int(n) and n >= 1 for n in v))
 

@@ -17,6 +17,7 @@ from legged_lab.utils.validation import (
     QUATERNION,
     RANGE,
     SHARE,
+    SOLREF,
     VECTOR3,
     check_values,
     non_negative_shares,
@@ -54,6 +55,10 @@ class LeggedRobotCfg(BaseConfig):
         horizontal_scale = 0.1  # heightfield: m between grid vertices
         border_size = 25.0  # heightfield: m of flat ground around the tiles
         base_depth = 1.0  # heightfield: m of solid below the lowest point (MuJoCo hfield size[3])
+        # heightfield: (time constant s, damping ratio) of every contact with the ground (MuJoCo's solref; the
+        # ground's solmix outweighs the robot's, so the contact takes it). Stiffer than MuJoCo's (0.02, 1): a foot
+        # whose centre sinks below a heightfield's surface gets contacts MuJoCo Warp reports far too deep
+        solref = (0.01, 1.0)
         seed = 0  # heightfield: seed of the terrain generator
         curriculum = True  # heightfield: start low, move a level up or down by the distance walked per episode
         max_init_terrain_level = 5  # heightfield with curriculum: starting levels are 0..this
@@ -309,6 +314,7 @@ ENV_RULES = (
     ("terrain.horizontal_scale", POSITIVE),
     ("terrain.border_size", NON_NEGATIVE),
     ("terrain.base_depth", POSITIVE),
+    ("terrain.solref", SOLREF),
     ("terrain.max_init_terrain_level", NON_NEGATIVE_INT),
     ("terrain.terrain_length", POSITIVE),
     ("terrain.terrain_width", POSITIVE),
