@@ -71,12 +71,19 @@ def copy_run(run: Path, log_root: Path) -> Path:
 
 # ------------------------------------------------------------------------------------------------
 # interrupts
+def _default_stop_signals() -> None:
+    # A job started in the background inherits SIGINT ignored, and train.py rightly keeps it so; the
+    # trainings here must receive it whoever started the suite.
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_a_signal_saves_the_current_iteration_and_exits_without_a_traceback(tmp_path, signum, code):
     process = subprocess.Popen(
         [sys.executable, str(SCRIPTS / "train.py"), "--task=anymal_flat", *FAST, "--max_iterations=1000",
          f"--log_root={tmp_path}"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
-        env=script_env())
+        env=script_env(), preexec_fn=_default_stop_signals)
     lines: queue.Queue = queue.Queue()
     threading.Thread(target=lambda: [lines.put(line) for line in process.stdout], daemon=True).start()
     stdout = []
