@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import gc
 import json
-import platform
 import subprocess
 import time
 from datetime import datetime
@@ -40,6 +39,7 @@ from legged_lab.runs.runner import make_runner
 from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import run_or_exit
 from legged_lab.utils.cuda_graph import CapturedStage
+from legged_lab.utils.hardware import card_name
 from legged_lab.utils.plots import pyplot
 
 DEFAULT_OUT = Path("logs") / "benchmarks"  # under the working directory, beside the training runs
@@ -250,10 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
 def run(args) -> None:
     stages = tuple(s for s in STAGES if s in args.stages)
     device = args.device or task_registry.default_device()
-    if device.startswith("cuda"):
-        card = torch.cuda.get_device_name(torch.device(device))
-    else:
-        card = platform.processor() or "cpu"
+    card = card_name(device)
     runs = [(task, n) for task in args.task for n in args.num_envs]
     results = []
     for task, n in runs:

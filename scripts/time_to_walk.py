@@ -26,7 +26,9 @@ from importlib import metadata
 from pathlib import Path
 
 from legged_lab.runs.time_to_walk import first_crossings, plot
+from legged_lab.task_registry import default_device
 from legged_lab.utils.cli import fail, run_or_exit
+from legged_lab.utils.hardware import card_name
 
 TRAIN = Path(__file__).resolve().with_name("train.py")
 SETUP_LINE = re.compile(r"logging to (?P<dir>.+?)\s+\(set-up took (?P<s>[0-9.]+) s"
@@ -68,14 +70,6 @@ def versions() -> dict:
     return out
 
 
-def card(device: str | None) -> str:
-    import torch
-
-    if device == "cpu" or not torch.cuda.is_available():
-        return platform.processor() or platform.machine()
-    return torch.cuda.get_device_name()
-
-
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -115,7 +109,7 @@ def main(argv=None) -> None:
         print(row)
     out = args.out or args.log_root / "benchmarks" / f"time_to_walk_{args.task}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
-    device_name = card(args.device)
+    device_name = card_name(args.device or default_device())
     out.write_text(json.dumps({"task": args.task, "card": device_name, "versions": versions(),
                                "thresholds": args.thresholds, "seeds": results}, indent=2))
     plot(results, args.thresholds, f"{args.task} with its defaults, {device_name}", out.with_suffix(".png"))
