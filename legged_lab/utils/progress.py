@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 
 class Progress:
@@ -27,9 +28,9 @@ class Progress:
 def seconds_since_process_start() -> float | None:
     """How long this process has run, imports included (Linux: from /proc; None elsewhere)."""
     try:
-        uptime = float(open("/proc/uptime").read().split()[0])
+        uptime = float(Path("/proc/uptime").read_text().split()[0])
         # Field 22 of /proc/self/stat, counted after the command name (which may hold spaces).
-        start_ticks = int(open("/proc/self/stat").read().rsplit(")", 1)[1].split()[19])
+        start_ticks = int(Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()[19])
     except (OSError, ValueError, IndexError):
         return None
     return uptime - start_ticks / os.sysconf("SC_CLK_TCK")
