@@ -118,6 +118,9 @@ class AnymalCRoughCfgPPO(LeggedRobotCfgPPO):
     class runner(LeggedRobotCfgPPO.runner):
         experiment_name = "rough_anymal_c"  # legged_gym's log folder of the task
 
+    class algorithm(LeggedRobotCfgPPO.algorithm):
+        capture_update = True  # CUDA: the same update as one graph replay per mini-batch step, as anymal_flat's
+
 
 register("anymal_rough", LeggedRobot, AnymalCRoughCfg, AnymalCRoughCfgPPO, aliases=("anymal_c_rough",))
 
