@@ -1,4 +1,8 @@
-"""The runner's logger logs exactly what rsl-rl's own does, and calls its hook after each log."""
+"""The runner's logger logs exactly what rsl-rl's own does, prints an ETA from timed iterations only, and calls
+its hook after each log."""
+
+import inspect
+import re
 
 import pytest
 import torch
@@ -42,5 +46,31 @@ def test_after_log_runs_once_the_iteration_is_logged(monkeypatch):
     calls = []
     monkeypatch.setattr(Logger, "log", lambda self, *a, **k: calls.append("log"))
     logger.after_log = lambda: calls.append("after_log")
-    logger.log(it=0)
+    logger.log(0, 0, 10, 1.0, 0.5)
     assert calls == ["log", "after_log"]
+
+
+class _Writer:
+    def add_scalar(self, *args, **kwargs):
+        pass
+
+
+def _log_iteration(logger, it, total, seconds):
+    """rsl-rl's log() of one iteration that took ``seconds``, with the arguments this rsl-rl takes."""
+    if "stats_dict" in inspect.signature(Logger.log).parameters:  # rsl-rl 6
+        extra = {"stats_dict": {}}
+    else:
+        extra = {"learning_rate": 1e-3, "action_std": torch.ones(2), "rnd_weight": None}
+    logger.log(it, 0, total, 0.8 * seconds, 0.2 * seconds, {"value": 0.0}, **extra)
+
+
+def test_eta_counts_only_the_iterations_after_the_first(capsys):
+    """The first iteration compiles and captures (here 30 s), the others take 2 s: after it, rsl-rl's own ETA
+    would spread the 30 s over every remaining iteration; this one counts 2 s per iteration."""
+    logger = _logger(RunLogger, 2)
+    logger.writer, logger.cfg["num_steps_per_env"] = _Writer(), 24
+    etas = []
+    for it, seconds in enumerate([30.0, 2.0, 2.0, 2.0]):
+        _log_iteration(logger, it, 10, seconds)
+        etas.append(re.findall(r"ETA: (.*)", capsys.readouterr().out))
+    assert etas == [["after the next iteration"], ["0:00:16"], ["0:00:14"], ["0:00:12"]]  # 8, 7, 6 left x 2 s

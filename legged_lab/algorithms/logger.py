@@ -1,5 +1,5 @@
-"""The runner's logger: rsl-rl's, with per-step episode bookkeeping that stays on the device and a hook
-after each iteration's log.
+"""The runner's logger: rsl-rl's, with per-step episode bookkeeping that stays on the device, an ETA from
+timed iterations only, and a hook after each iteration's log.
 
 rsl-rl 5.5's ``Logger.process_env_step`` finds the finished episodes with ``nonzero()`` and copies their
 returns and lengths to the host at every env step, which stalls the CPU until the GPU has finished
@@ -10,6 +10,10 @@ numbers logged are the same (tests/test_episode_stats.py). rsl-rl 6 defers them 
 
 from __future__ import annotations
 
+import contextlib
+import datetime
+import io
+import re
 from collections.abc import Callable
 
 import torch
@@ -26,6 +30,7 @@ class RunLogger(Logger):
         # RND keeps extra buffers: it keeps rsl-rl's own bookkeeping
         self._defer = not LOGGER_DEFERS_EPISODE_STATS and not self.cfg["algorithm"].get("rnd_cfg")
         self._pending: list[tuple[torch.Tensor, torch.Tensor, torch.Tensor]] = []
+        self._first_iteration_s = 0.0  # the first iteration's collection + learning time (see with_timed_eta)
 
     def process_env_step(self, *args, **kwargs) -> None:
         if self._defer:
@@ -59,8 +64,28 @@ class RunLogger(Logger):
         self.rewbuffer.extend(returns.cpu().tolist())
         self.lenbuffer.extend(lengths.cpu().tolist())
 
-    def log(self, *args, **kwargs) -> None:
+    def log(self, it, start_it, total_it, collect_time, learn_time, *args, **kwargs) -> None:
         self.flush_episode_stats()
-        super().log(*args, **kwargs)
+        printed = io.StringIO()
+        with contextlib.redirect_stdout(printed):
+            super().log(it, start_it, total_it, collect_time, learn_time, *args, **kwargs)
+        done = it + 1 - start_it
+        if done == 1:
+            self._first_iteration_s = collect_time + learn_time
+        print(with_timed_eta(printed.getvalue(), done, total_it - start_it - done,
+                             self.tot_time - self._first_iteration_s), end="", flush=True)
         if self.after_log is not None:
             self.after_log()
+
+
+ETA_LINE = re.compile(r"^(\s*ETA: ).*$", re.MULTILINE)
+
+
+def with_timed_eta(text: str, done: int, remaining: int, timed_s: float) -> str:
+    """rsl-rl's printed log with its ETA line from the iterations after the first: the first one also compiles,
+    captures the CUDA graphs and warms up, and rsl-rl's mean over all iterations overestimates the rest by it."""
+    if remaining and done < 2:
+        eta = "after the next iteration"
+    else:
+        eta = str(datetime.timedelta(seconds=int(timed_s / max(done - 1, 1) * remaining)))
+    return ETA_LINE.sub(lambda m: m.group(1) + eta, text, count=1)
