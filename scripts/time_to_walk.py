@@ -8,7 +8,9 @@ timed from just before that process starts. After it ends, the run's tensorboard
 threshold, the first iteration whose ``Episode_Reward/tracking_lin_vel`` reaches that fraction of the term's
 scale (legged_lab.runs.time_to_walk), its wall time from the start and the env steps taken until then. The
 set-up time is the one train.py prints (from the start of the env build to the first iteration), after its
-imports and start-up (Python, torch, Warp, MuJoCo Warp; train.py prints both). The JSON (--out) holds every
+imports and start-up (Python, torch, Warp, MuJoCo Warp; train.py prints both), with train.py's breakdowns of
+the set-up (robot, simulator, first reset, runner) and, on CUDA, of the first iteration's one-off work (the
+first eager runs, which load or compile Warp's kernels, and the CUDA-graph captures). The JSON (--out) holds every
 seed's numbers, the card, the package versions and the commands; a PNG beside it plots every seed's tracking
 against the seconds since its command, with the thresholds.
 """
@@ -29,10 +31,14 @@ from legged_lab.runs.time_to_walk import first_crossings, plot
 from legged_lab.task_registry import default_device
 from legged_lab.utils.cli import fail, run_or_exit
 from legged_lab.utils.hardware import card_name
+from legged_lab.utils.startup import parse_phases
 
 TRAIN = Path(__file__).resolve().with_name("train.py")
 SETUP_LINE = re.compile(r"logging to (?P<dir>.+?)\s+\(set-up took (?P<s>[0-9.]+) s"
                         r"(; (?P<imports>[0-9.]+) s of imports and start-up before it)?\)")
+# train.py's breakdowns (legged_lab.utils.startup): of the set-up, and of the first iteration's one-off work
+PHASE_LINES = {"setup_phases": re.compile(r"^set-up: (?P<phases>.*)$"),
+               "first_iteration_one_offs": re.compile(r"^first iteration's one-off work: (?P<phases>.*?)( \(.*)?$")}
 
 
 def run_seed(task: str, seed: int, extra: list[str], log_root: Path, thresholds: list[float]) -> dict:
@@ -40,9 +46,12 @@ def run_seed(task: str, seed: int, extra: list[str], log_root: Path, thresholds:
                "--run_name", f"time_to_walk_seed{seed}", "--log_root", str(log_root), *extra]
     start = time.time()
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    run_dir, setup_s, imports_s, tail = None, None, None, []
+    run_dir, setup_s, imports_s, tail, phases = None, None, None, [], {}
     for line in process.stdout:
         tail = (tail + [line])[-20:]
+        for key, pattern in PHASE_LINES.items():
+            if (found := pattern.match(line.strip())) and key not in phases:
+                phases[key] = parse_phases(found["phases"])
         match = SETUP_LINE.search(line)
         if match:
             run_dir, setup_s = Path(match["dir"]), float(match["s"])
@@ -55,7 +64,7 @@ def run_seed(task: str, seed: int, extra: list[str], log_root: Path, thresholds:
         sys.stdout.write("".join(tail))
         raise SystemExit(f"error: seed {seed}: train.py exited with {code}")
     result = {"seed": seed, "command": " ".join(command), "started_at": start, "imports_s": imports_s,
-              "setup_s": setup_s, "total_s": total, "run": str(run_dir)}
+              "setup_s": setup_s, "total_s": total, "run": str(run_dir), **phases}
     result.update(run_or_exit(lambda: first_crossings(run_dir, start, thresholds)))
     return result
 

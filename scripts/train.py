@@ -36,7 +36,10 @@ from legged_lab.task_registry import TaskOptions
 from legged_lab.utils import distributed
 from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
 from legged_lab.utils.progress import seconds_since_process_start
+from legged_lab.utils.startup import STARTUP
 from legged_lab.utils.validation import check_values
+
+SETUP_PHASES = ["robot", "simulator", "first reset", "runner"]  # what train.py's set-up line breaks down
 
 
 def train(task: str, options: TaskOptions, headless: bool = True, multi_gpu: bool = False) -> None:
@@ -62,10 +65,12 @@ def train(task: str, options: TaskOptions, headless: bool = True, multi_gpu: boo
     imports_s = seconds_since_process_start()  # Python, torch, Warp and MuJoCo Warp loaded, configs resolved
     start = time.time()
     env, _ = task_registry.make_env(task, options, env_cfg=env_cfg, seed=train_cfg.seed)
-    runner, train_cfg, log_dir = make_runner(env, task, options, train_cfg=train_cfg, write_logs=info.is_main)
+    with STARTUP.phase("runner"):
+        runner, train_cfg, log_dir = make_runner(env, task, options, train_cfg=train_cfg, write_logs=info.is_main)
     if log_dir is not None:
         started = f"; {imports_s:.1f} s of imports and start-up before it" if imports_s is not None else ""
         print(f"logging to {log_dir}  (set-up took {time.time() - start:.1f} s{started})")
+        print(f"set-up: {STARTUP.describe(SETUP_PHASES)}")
     if watching:
         runner.env = watch_training(env)  # the runner steps the env through the viewer
     try:

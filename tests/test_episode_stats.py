@@ -9,6 +9,7 @@ import torch
 
 from legged_lab.algorithms.logger import RunLogger
 from legged_lab.algorithms.rsl_rl_compat import LOGGER_DEFERS_EPISODE_STATS, Logger
+from legged_lab.utils.startup import CAPTURES, FIRST_RUNS, STARTUP
 
 
 def _logger(cls, num_envs):
@@ -74,3 +75,17 @@ def test_eta_counts_only_the_iterations_after_the_first(capsys):
         _log_iteration(logger, it, 10, seconds)
         etas.append(re.findall(r"ETA: (.*)", capsys.readouterr().out))
     assert etas == [["after the next iteration"], ["0:00:16"], ["0:00:14"], ["0:00:12"]]  # 8, 7, 6 left x 2 s
+
+
+def test_the_first_iteration_reports_its_one_off_work(capsys, monkeypatch):
+    """After the first iteration: the first eager runs and captures it added to those of the env's set-up."""
+    monkeypatch.setattr(STARTUP, "seconds", {FIRST_RUNS: 0.5})  # the env's first reset, before the runner
+    logger = _logger(RunLogger, 2)
+    logger.writer, logger.cfg["num_steps_per_env"] = _Writer(), 24
+    STARTUP.seconds[FIRST_RUNS] += 2.0  # the step's first run and the update's warm-up
+    STARTUP.seconds[CAPTURES] = 0.4
+    _log_iteration(logger, 0, 10, 30.0)
+    assert "first iteration's one-off work: first eager runs 2.00 s, CUDA-graph captures 0.40 s" in \
+        capsys.readouterr().out
+    _log_iteration(logger, 1, 10, 2.0)
+    assert "one-off" not in capsys.readouterr().out

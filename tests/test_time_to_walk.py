@@ -1,13 +1,18 @@
-"""legged_lab.runs.time_to_walk reads the first iteration at each threshold, its wall time and env steps from a run."""
+"""legged_lab.runs.time_to_walk reads the first iteration at each threshold, its wall time and env steps from a run;
+scripts/time_to_walk.py records train.py's set-up and its phases."""
 
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 from torch.utils.tensorboard import SummaryWriter
 
 from legged_lab.runs.time_to_walk import first_crossings, plot, tracking_curve
+from legged_lab.utils.startup import StartupTimes, parse_phases
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _logged_run(tmp_path, start):
@@ -48,3 +53,27 @@ def test_the_process_age_counts_from_the_process_start():
             "print(seconds_since_process_start())")
     age = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
     assert 1.0 <= age < 10.0
+
+
+def test_phases_read_back_as_described():
+    times = StartupTimes()
+    times.seconds.update({"robot": 0.314, "first reset": 1.5, "CUDA-graph captures": 0.25})
+    assert parse_phases(times.describe()) == {"robot": 0.31, "first reset": 1.5, "CUDA-graph captures": 0.25}
+    assert times.describe(["first reset", "runner"]) == "first reset 1.50 s"  # untimed phases are left out
+
+
+def test_time_to_walk_runs_train_py_and_records_its_set_up_phases(tmp_path):
+    """A CPU dry run as the docstring gives it: one seed, two iterations; the JSON holds the set-up that
+    train.py printed, broken down into its phases (they add up to at most the whole)."""
+    out = tmp_path / "ttw.json"
+    subprocess.run([sys.executable, str(ROOT / "scripts" / "time_to_walk.py"), "--task=anymal_flat", "--seeds", "3",
+                    "--device", "cpu", "--max_iterations", "2", "--set", "env.num_envs=8", "--set",
+                    "runner.num_steps_per_env=4", "--log_root", str(tmp_path / "logs"), "--out", str(out)],
+                   check=True, capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    seed = json.loads(out.read_text())["seeds"][0]
+    assert seed["seed"] == 3 and seed["iterations"] == 2 and seed["setup_s"] > 0
+    phases = seed["setup_phases"]
+    assert list(phases) == ["robot", "simulator", "first reset", "runner"]
+    assert 0 < sum(phases.values()) <= seed["setup_s"] + 0.1
+    assert "first_iteration_one_offs" not in seed  # the CPU captures nothing
+    assert out.with_suffix(".png").stat().st_size > 1000

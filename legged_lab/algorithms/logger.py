@@ -1,5 +1,6 @@
 """The runner's logger: rsl-rl's, with per-step episode bookkeeping that stays on the device, an ETA from
-timed iterations only, and a hook after each iteration's log.
+timed iterations only, the first iteration's one-off work (legged_lab.utils.startup), and a hook after each
+iteration's log.
 
 rsl-rl 5.5's ``Logger.process_env_step`` finds the finished episodes with ``nonzero()`` and copies their
 returns and lengths to the host at every env step, which stalls the CPU until the GPU has finished
@@ -19,6 +20,7 @@ from collections.abc import Callable
 import torch
 
 from legged_lab.algorithms.rsl_rl_compat import LOGGER_DEFERS_EPISODE_STATS, Logger
+from legged_lab.utils.startup import CAPTURES, FIRST_RUNS, STARTUP
 
 
 class RunLogger(Logger):
@@ -31,6 +33,7 @@ class RunLogger(Logger):
         self._defer = not LOGGER_DEFERS_EPISODE_STATS and not self.cfg["algorithm"].get("rnd_cfg")
         self._pending: list[tuple[torch.Tensor, torch.Tensor, torch.Tensor]] = []
         self._first_iteration_s = 0.0  # the first iteration's collection + learning time (see with_timed_eta)
+        self._startup_before = dict(STARTUP.seconds)  # the env's set-up: its first reset ran a stage eagerly too
 
     def process_env_step(self, *args, **kwargs) -> None:
         if self._defer:
@@ -72,8 +75,15 @@ class RunLogger(Logger):
         done = it + 1 - start_it
         if done == 1:
             self._first_iteration_s = collect_time + learn_time
-        print(with_timed_eta(printed.getvalue(), done, total_it - start_it - done,
-                             self.tot_time - self._first_iteration_s), end="", flush=True)
+        timed_s = self.tot_time - self._first_iteration_s
+        text = with_timed_eta(printed.getvalue(), done, total_it - start_it - done, timed_s)
+        print(text, end="", flush=True)
+        if done == 1 and text:
+            one_offs = {name: STARTUP.seconds.get(name, 0.0) - self._startup_before.get(name, 0.0)
+                        for name in (FIRST_RUNS, CAPTURES)}
+            if any(one_offs.values()):
+                print("first iteration's one-off work: " + ", ".join(f"{n} {s:.2f} s" for n, s in one_offs.items())
+                      + " (Warp's kernels load, or compile, in the first runs)", flush=True)
         if self.after_log is not None:
             self.after_log()
 

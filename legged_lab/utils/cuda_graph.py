@@ -32,6 +32,7 @@ import warp as wp
 from tensordict import TensorDict
 
 from legged_lab.utils.errors import GraphCaptureError
+from legged_lab.utils.startup import CAPTURES, FIRST_RUNS, STARTUP
 
 
 def capture(fn: Callable[[], Any], stage: str, switch: str | None, device: torch.device,
@@ -43,16 +44,17 @@ def capture(fn: Callable[[], Any], stage: str, switch: str | None, device: torch
     gc_was_enabled = gc.isenabled()
     gc.disable()
     try:
-        if warp_device is None:
-            with torch.cuda.graph(graph):
-                outputs = fn()
-        else:
-            with torch.cuda.graph(graph, stream=torch.cuda.current_stream(device)):
-                wp.capture_begin(device=warp_device, force_module_load=False, external=True)
-                try:
+        with STARTUP.phase(CAPTURES):
+            if warp_device is None:
+                with torch.cuda.graph(graph):
                     outputs = fn()
-                finally:
-                    wp.capture_end(device=warp_device)
+            else:
+                with torch.cuda.graph(graph, stream=torch.cuda.current_stream(device)):
+                    wp.capture_begin(device=warp_device, force_module_load=False, external=True)
+                    try:
+                        outputs = fn()
+                    finally:
+                        wp.capture_end(device=warp_device)
     except RuntimeError as exc:
         _release_random_generator(device)
         raise GraphCaptureError(stage, switch, exc) from exc
@@ -114,7 +116,8 @@ class CapturedStage:
         if self.graph is None:
             if not self._warmed_up:
                 self._warmed_up = True
-                return self.stage_fn(*args)
+                with STARTUP.phase(FIRST_RUNS):
+                    return self.stage_fn(*args)
             self._copy_inputs(args)
             self.graph, self._outputs = capture(lambda: self.stage_fn(*self._inputs), self.stage, self.switch,
                                                 self.device, self.warp_device)
@@ -152,7 +155,8 @@ def capture_training_step(step: Callable[[], None], before_each: Callable[[], No
     """A CUDA graph of ``step()`` (torch's whole-network recipe): warm-up calls on a side stream, then
     ``before_each()`` (gradients to None, so that the graph's backward writes them afresh) and the capture. The
     warm-up calls change what ``step`` changes (weights, optimizer state): the caller restores them."""
-    warm_up_on_side_stream(step, before_each, device, warmup_steps)
+    with STARTUP.phase(FIRST_RUNS):
+        warm_up_on_side_stream(step, before_each, device, warmup_steps)
     before_each()
     graph, _ = capture(step, stage, switch, device)
     return graph

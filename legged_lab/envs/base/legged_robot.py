@@ -47,6 +47,7 @@ from legged_lab.terrains import HeightLookup
 from legged_lab.utils.config import ConfigError, choice, class_to_dict
 from legged_lab.utils.cuda_graph import CapturedStage
 from legged_lab.utils.math import quat_rotate, quat_rotate_inverse, random_quat, wrap_to_pi, yaw_from_quat
+from legged_lab.utils.startup import STARTUP
 from legged_lab.utils.validation import check_device, check_values
 
 # The config field of each per-joint table _match_by_name reads, for its messages.
@@ -121,7 +122,8 @@ class LeggedRobot(VecEnv):
         self.push_interval = int(math.ceil(cfg.domain_rand.push_interval_s / self.dt))
         self.resampling_interval = max(1, int(round(cfg.commands.resampling_time / self.dt)))
 
-        self.robot = build_robot(cfg.asset, cfg.sim, cfg.terrain, cfg.viewer.camera_distance)
+        with STARTUP.phase("robot"):  # description -> MjModel, terrain
+            self.robot = build_robot(cfg.asset, cfg.sim, cfg.terrain, cfg.viewer.camera_distance)
         self.mj_model = self.robot.model
         self.terrain = self.robot.terrain  # a Terrain for mesh_type "heightfield", else None
         self.heightfield = cfg.terrain.mesh_type == "heightfield"
@@ -136,15 +138,17 @@ class LeggedRobot(VecEnv):
             randomized.append("geom_friction")
         if cfg.domain_rand.randomize_base_mass:
             randomized.append("body_mass")
-        self.sim = Simulator(self.mj_model, self.num_envs, cfg.sim, str(self.device),
-                             per_world_fields=tuple(randomized))
+        with STARTUP.phase("simulator"):  # MuJoCo Warp's model and data on the device
+            self.sim = Simulator(self.mj_model, self.num_envs, cfg.sim, str(self.device),
+                                 per_world_fields=tuple(randomized))
         self.actuator = make_actuator(cfg.control.actuator, self.drive, self.num_envs, self.device, cfg.control)
         self._init_buffers()
         self._prepare_reward_function()
         self._prepare_observations()
         self._randomize_model()
         self._init_stages()
-        self.reset()
+        with STARTUP.phase("first reset"):  # its kernels load (or compile) here
+            self.reset()
         self._curriculum_ready = True  # the first reset places robots; later ones update the curriculum
 
     # ---------------------------------------------------------------------------------------------
