@@ -29,8 +29,6 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-import mujoco
-import mujoco_warp as mjw
 import torch
 import warp as wp
 
@@ -39,7 +37,7 @@ from legged_lab.runs.runner import make_runner
 from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import run_or_exit
 from legged_lab.utils.cuda_graph import CapturedStage
-from legged_lab.utils.hardware import card_name
+from legged_lab.utils.hardware import card_name, package_versions
 from legged_lab.utils.plots import pyplot
 
 DEFAULT_OUT = Path("logs") / "benchmarks"  # under the working directory, beside the training runs
@@ -289,8 +287,7 @@ def run(args) -> None:
                             cwd=Path(__file__).resolve().parent).stdout.strip() or "unknown"
     payload = {
         "date": stamp, "card": card, "device": device, "commit": commit,
-        "versions": {"mujoco": mujoco.__version__, "mujoco_warp": mjw.__version__, "warp": wp.__version__,
-                     "torch": torch.__version__},
+        "versions": package_versions(),
         "command": "python scripts/benchmark.py " + " ".join(
             ["--task", *args.task, "--num_envs", *map(str, args.num_envs), "--steps", str(args.steps),
              "--iterations", str(args.iterations), "--stages", *stages]

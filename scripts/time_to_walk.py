@@ -19,18 +19,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import re
 import subprocess
 import sys
 import time
-from importlib import metadata
 from pathlib import Path
 
 from legged_lab.runs.time_to_walk import first_crossings, plot
 from legged_lab.task_registry import default_device
 from legged_lab.utils.cli import fail, run_or_exit
-from legged_lab.utils.hardware import card_name
+from legged_lab.utils.hardware import card_name, package_versions
 from legged_lab.utils.startup import parse_phases
 
 TRAIN = Path(__file__).resolve().with_name("train.py")
@@ -67,16 +65,6 @@ def run_seed(task: str, seed: int, extra: list[str], log_root: Path, thresholds:
               "setup_s": setup_s, "total_s": total, "run": str(run_dir), **phases}
     result.update(run_or_exit(lambda: first_crossings(run_dir, start, thresholds)))
     return result
-
-
-def versions() -> dict:
-    out = {"python": platform.python_version()}
-    for package in ("torch", "warp-lang", "mujoco", "mujoco-warp", "rsl-rl-lib"):
-        try:
-            out[package] = metadata.version(package)
-        except metadata.PackageNotFoundError:
-            out[package] = None
-    return out
 
 
 def main(argv=None) -> None:
@@ -119,7 +107,7 @@ def main(argv=None) -> None:
     out = args.out or args.log_root / "benchmarks" / f"time_to_walk_{args.task}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     device_name = card_name(args.device or default_device())
-    out.write_text(json.dumps({"task": args.task, "card": device_name, "versions": versions(),
+    out.write_text(json.dumps({"task": args.task, "card": device_name, "versions": package_versions(),
                                "thresholds": args.thresholds, "seeds": results}, indent=2))
     plot(results, args.thresholds, f"{args.task} with its defaults, {device_name}", out.with_suffix(".png"))
     print(f"wrote {out} and {out.with_suffix('.png')}")

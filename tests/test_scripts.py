@@ -7,6 +7,7 @@ import os
 import re
 import subprocess
 import sys
+from importlib import metadata
 from pathlib import Path
 
 import pytest
@@ -289,7 +290,7 @@ def test_benchmark_prints_one_table_and_writes_json_and_plot(tmp_path):
     (record,) = tmp_path.glob("*.json")
     assert list(tmp_path.glob("*.png"))
     saved = json.loads(record.read_text())
-    assert saved["card"] == "cpu" and set(saved["versions"]) >= {"mujoco", "mujoco_warp", "warp", "torch"}
+    assert saved["card"] == "cpu" and saved["versions"]["mujoco-warp"] == metadata.version("mujoco-warp")
     assert saved["date"] and "benchmark.py" in saved["command"]
     assert [r["num_envs"] for r in saved["results"]] == [4, 8]
     for r in saved["results"]:
