@@ -20,7 +20,7 @@ from collections.abc import Callable
 import torch
 
 from legged_lab.algorithms.rsl_rl_compat import LOGGER_DEFERS_EPISODE_STATS, Logger
-from legged_lab.utils.startup import CAPTURES, FIRST_RUNS, STARTUP
+from legged_lab.utils.startup import CAPTURES, FIRST_RUNS, STARTUP, format_phases
 
 
 class RunLogger(Logger):
@@ -82,8 +82,8 @@ class RunLogger(Logger):
             one_offs = {name: STARTUP.seconds.get(name, 0.0) - self._startup_before.get(name, 0.0)
                         for name in (FIRST_RUNS, CAPTURES)}
             if any(one_offs.values()):
-                print("first iteration's one-off work: " + ", ".join(f"{n} {s:.2f} s" for n, s in one_offs.items())
-                      + " (Warp's kernels load, or compile, in the first runs)", flush=True)
+                print(f"first iteration's one-off work: {format_phases(one_offs)} (Warp's kernels load, or compile, "
+                      "in the first runs)", flush=True)
         if self.after_log is not None:
             self.after_log()
 

@@ -35,11 +35,16 @@ class StartupTimes:
     def describe(self, names: list[str] | None = None) -> str:
         """'robot 0.31 s, simulator 0.52 s' for ``names`` (default: every phase) that were timed."""
         names = list(self.seconds) if names is None else [n for n in names if n in self.seconds]
-        return ", ".join(f"{name} {self.seconds[name]:.2f} s" for name in names)
+        return format_phases({name: self.seconds[name] for name in names})
+
+
+def format_phases(seconds: dict[str, float]) -> str:
+    """{'robot': 0.314, 'first reset': 1.5} -> 'robot 0.31 s, first reset 1.50 s' (parse_phases reads it back)."""
+    return ", ".join(f"{name} {s:.2f} s" for name, s in seconds.items())
 
 
 def parse_phases(text: str) -> dict[str, float]:
-    """The phases of a ``describe()`` text: 'robot 0.31 s, first reset 0.20 s' -> {'robot': 0.31, ...}."""
+    """The phases of a ``format_phases`` text: 'robot 0.31 s, first reset 0.20 s' -> {'robot': 0.31, ...}."""
     return {m["name"].strip(): float(m["s"]) for m in re.finditer(r"(?P<name>[^,]+?) (?P<s>[0-9.]+) s", text)}
 
 
