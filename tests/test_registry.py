@@ -156,6 +156,31 @@ def test_malformed_robot_file(tmp_path, make_anymal_cfg, name, text):
     assert str(path) in str(info.value)
 
 
+def test_joint_limits_are_read_from_the_robots_own_joints():
+    """read_joint_info: a <limit>'s attributes in SI units, a missing one (or a velocity or effort of 0)
+    unlimited, a continuous joint without a range, fixed joints and a <transmission>'s joint references left
+    out, a limit that is no number refused with the joint's name."""
+    import numpy as np
+
+    from legged_lab.robots.description import read_joint_info
+
+    links = "".join(f'<link name="{n}"/>' for n in ("base", "a", "b", "c"))
+    joints = ('<joint name="hip" type="revolute"><parent link="base"/><child link="a"/>'
+              '<limit lower="-0.5" upper="1.25" velocity="7.5" effort="40"/></joint>'
+              '<joint name="wheel" type="continuous"><parent link="base"/><child link="b"/>'
+              '<limit velocity="0" effort="3"/></joint>'
+              '<joint name="mount" type="fixed"><parent link="base"/><child link="c"/></joint>'
+              '<transmission name="t"><joint name="hip"/></transmission>')
+    info, name = read_joint_info(f'<robot name="bot">{links}{joints}</robot>')
+    assert name == "bot" and list(info) == ["hip", "wheel"]
+    hip, wheel = info["hip"], info["wheel"]
+    assert (hip.kind, hip.lower, hip.upper, hip.velocity, hip.effort) == ("revolute", -0.5, 1.25, 7.5, 40.0)
+    assert wheel.kind == "continuous" and wheel.lower == -np.inf and wheel.upper == np.inf
+    assert wheel.velocity == np.inf and wheel.effort == 3.0 and wheel.unlimited() == ["velocity"]
+    with pytest.raises(RobotDescriptionError, match="joint 'hip' has a <limit> that is not a number"):
+        read_joint_info(f'<robot name="bot">{links}{joints.replace("7.5", "fast")}</robot>')
+
+
 def test_a_cpu_training_repeats_exactly_for_its_seed():
     """The seed given to make_env decides a CPU training bit for bit (physics, resets, sampling, update);
     another seed gives another policy. (GPU trainings are not bit-reproducible: README, honest notes.)"""

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import io
 import os
 import re
 import sys
@@ -250,8 +249,7 @@ NO_LIMITS = UrdfJoint("", -np.inf, np.inf, np.inf, np.inf, False)
 
 
 def _check_shapes(root: ET.Element, source: str) -> None:
-    """Every <geometry> holds a shape MuJoCo builds; <capsule> becomes <cylinder> in ``root``, which only
-    yourdfpy reads (for the joints), because it does not know capsules."""
+    """Every <geometry> holds a shape MuJoCo builds."""
     for link in root.iter("link"):
         for geometry in link.iter("geometry"):
             for shape in geometry:
@@ -259,38 +257,52 @@ def _check_shapes(root: ET.Element, source: str) -> None:
                     raise RobotDescriptionError(
                         f"link '{link.get('name')}' in {source} has a <{shape.tag}> geometry, which MuJoCo cannot "
                         f"build; use one of {', '.join(SHAPES)}")
-                if shape.tag == "capsule":
-                    shape.tag = "cylinder"
+
+
+def _limit(limit: ET.Element | None, name: str, missing: float) -> float:
+    """A <limit> attribute in SI units; absent (or a velocity or effort of 0, which no joint has) means
+    ``missing``."""
+    value = None if limit is None else limit.get(name)
+    if value is None or (name in ("velocity", "effort") and float(value) == 0.0):
+        return missing
+    return float(value)
 
 
 def read_joint_info(urdf: str, source: str = "<urdf>") -> tuple[dict[str, UrdfJoint], str]:
-    """Validate URDF text (its shapes, then with yourdfpy) and read the limits of the movable joints.
+    """Validate URDF text (its XML, shapes and joint tree) and read the limits of the movable joints.
 
-    Returns {joint name: UrdfJoint} and the robot name.
+    Returns {joint name: UrdfJoint} and the robot name. ElementTree reads it: a URDF parser with a scene graph
+    would add a second of imports (trimesh, scipy, networkx) to every start, and MuJoCo's importer checks the rest.
     """
-    import yourdfpy
-
     try:
         root = ET.fromstring(urdf)
     except ET.ParseError as exc:
         raise RobotDescriptionError(f"malformed URDF in {source}: {exc}") from exc
+    if root.tag != "robot":
+        raise RobotDescriptionError(f"malformed URDF in {source}: the root element is <{root.tag}>, not <robot>")
     _check_shapes(root, source)
-    try:
-        robot = yourdfpy.URDF.load(io.BytesIO(ET.tostring(root)), load_meshes=False, build_scene_graph=False)
-    except Exception as exc:
-        raise RobotDescriptionError(f"malformed URDF in {source}: {exc}") from exc
+    links = {link.get("name") for link in root.findall("link")}
     info = {}
-    for joint in robot.robot.joints:
-        if joint.type not in ("revolute", "continuous", "prismatic"):
+    for joint in root.findall("joint"):  # the robot's own joints, not a <transmission>'s references
+        name, kind = joint.get("name"), joint.get("type")
+        for end in ("parent", "child"):
+            element = joint.find(end)
+            if element is None or element.get("link") not in links:
+                link = None if element is None else element.get("link")
+                raise RobotDescriptionError(f"malformed URDF in {source}: joint '{name}' has {end} link '{link}', "
+                                            "which the file does not define")
+        if kind not in ("revolute", "continuous", "prismatic"):
             continue
-        limit = joint.limit
-        lower = -np.inf if joint.type == "continuous" or limit is None or limit.lower is None else limit.lower
-        upper = np.inf if joint.type == "continuous" or limit is None or limit.upper is None else limit.upper
-        velocity = np.inf if limit is None or not limit.velocity else limit.velocity
-        effort = np.inf if limit is None or not limit.effort else limit.effort
-        info[joint.name] = UrdfJoint(joint.type, float(lower), float(upper), float(velocity), float(effort),
-                                     limit is not None)
-    return info, robot.robot.name
+        limit = joint.find("limit")
+        try:
+            lower = -np.inf if kind == "continuous" else _limit(limit, "lower", -np.inf)
+            upper = np.inf if kind == "continuous" else _limit(limit, "upper", np.inf)
+            velocity, effort = _limit(limit, "velocity", np.inf), _limit(limit, "effort", np.inf)
+        except ValueError as exc:
+            raise RobotDescriptionError(f"malformed URDF in {source}: joint '{name}' has a <limit> that is not a "
+                                        f"number: {exc}") from exc
+        info[name] = UrdfJoint(kind, lower, upper, velocity, effort, limit is not None)
+    return info, root.get("name", "")
 
 
 def _check_limits(joints: dict[str, UrdfJoint], source: str, policy: str) -> None:
