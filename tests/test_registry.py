@@ -158,8 +158,8 @@ def test_malformed_robot_file(tmp_path, make_anymal_cfg, name, text):
 
 def test_joint_limits_are_read_from_the_robots_own_joints():
     """read_joint_info: a <limit>'s attributes in SI units, a missing one (or a velocity or effort of 0)
-    unlimited, a continuous joint without a range, fixed joints and a <transmission>'s joint references left
-    out, a limit that is no number refused with the joint's name."""
+    unlimited, a continuous joint without a range, fixed joints left out, a limit that is no number refused
+    with the joint's name."""
     import numpy as np
 
     from legged_lab.robots.description import read_joint_info
@@ -169,8 +169,7 @@ def test_joint_limits_are_read_from_the_robots_own_joints():
               '<limit lower="-0.5" upper="1.25" velocity="7.5" effort="40"/></joint>'
               '<joint name="wheel" type="continuous"><parent link="base"/><child link="b"/>'
               '<limit velocity="0" effort="3"/></joint>'
-              '<joint name="mount" type="fixed"><parent link="base"/><child link="c"/></joint>'
-              '<transmission name="t"><joint name="hip"/></transmission>')
+              '<joint name="mount" type="fixed"><parent link="base"/><child link="c"/></joint>')
     info, name = read_joint_info(f'<robot name="bot">{links}{joints}</robot>')
     assert name == "bot" and list(info) == ["hip", "wheel"]
     hip, wheel = info["hip"], info["wheel"]

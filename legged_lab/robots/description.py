@@ -260,16 +260,17 @@ def _check_shapes(root: ET.Element, source: str) -> None:
 
 
 def _limit(limit: ET.Element | None, name: str, missing: float) -> float:
-    """A <limit> attribute in SI units; absent (or a velocity or effort of 0, which no joint has) means
-    ``missing``."""
+    """A <limit> attribute as a number (URDF gives SI units); absent, or a velocity or effort of 0 (which no
+    joint has), means ``missing``."""
     value = None if limit is None else limit.get(name)
-    if value is None or (name in ("velocity", "effort") and float(value) == 0.0):
+    if value is None:
         return missing
-    return float(value)
+    number = float(value)
+    return missing if number == 0.0 and name in ("velocity", "effort") else number
 
 
 def read_joint_info(urdf: str, source: str = "<urdf>") -> tuple[dict[str, UrdfJoint], str]:
-    """Validate URDF text (its XML, shapes and joint tree) and read the limits of the movable joints.
+    """Validate URDF text (its XML and shapes) and read the limits of the movable joints.
 
     Returns {joint name: UrdfJoint} and the robot name. ElementTree reads it: a URDF parser with a scene graph
     would add a second of imports (trimesh, scipy, networkx) to every start, and MuJoCo's importer checks the rest.
@@ -281,16 +282,9 @@ def read_joint_info(urdf: str, source: str = "<urdf>") -> tuple[dict[str, UrdfJo
     if root.tag != "robot":
         raise RobotDescriptionError(f"malformed URDF in {source}: the root element is <{root.tag}>, not <robot>")
     _check_shapes(root, source)
-    links = {link.get("name") for link in root.findall("link")}
     info = {}
     for joint in root.findall("joint"):  # the robot's own joints, not a <transmission>'s references
         name, kind = joint.get("name"), joint.get("type")
-        for end in ("parent", "child"):
-            element = joint.find(end)
-            if element is None or element.get("link") not in links:
-                link = None if element is None else element.get("link")
-                raise RobotDescriptionError(f"malformed URDF in {source}: joint '{name}' has {end} link '{link}', "
-                                            "which the file does not define")
         if kind not in ("revolute", "continuous", "prismatic"):
             continue
         limit = joint.find("limit")
