@@ -142,6 +142,21 @@ def test_warp_and_plain_mujoco_follow_the_same_trajectory(task, tmp_path):
     assert moved > 0.05  # the joints did follow the actions
 
 
+def test_sim2sim_reports_the_judged_corner_height_in_both_simulators(tmp_path):
+    """CubeBot is judged by its corner's height: sim2sim records corner_0's height in MuJoCo Warp (the env's own
+    corner_height) and in plain MuJoCo (the bundle's body of that name), and reports its second-half mean."""
+    env, policy = build("cubebot", overrides=CONVERGED)
+    bundle = load_bundle(export_bundle(env, policy, tmp_path, "cubebot"))
+    result, traces = sim2sim.compare(env, policy, bundle, "cubebot", tmp_path / "model_0.pt", 0.2, 0.6)
+    warp, plain = (traces[name].arrays()["body_heights"][:, 0] for name in sim2sim.SIMULATORS)
+    assert warp[-1] == pytest.approx(float(env.corner_height[0]))
+    assert warp[-1] != pytest.approx(float(env.root_pos[0, 2]), abs=1e-2)  # a corner, not the cube's centre
+    np.testing.assert_allclose(plain, warp, atol=1e-3)
+    key = "corner height, 2nd half (m)"
+    assert result["MuJoCo Warp"]["metrics"][key] == pytest.approx(warp[len(warp) // 2:].mean())
+    assert result["judged_bodies"] == {"corner height": "corner_0"}
+
+
 def test_plain_mujoco_height_scan_matches_the_env_on_a_heightfield(tmp_path):
     """anymal_rough's 187-point height scan from the MJCF's hfield (the grid rule) equals the env's, also off the
     flat spawn platform, on rough ground."""

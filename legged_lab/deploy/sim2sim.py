@@ -1,6 +1,7 @@
 """Sim-to-sim: the same policy over the same scripted commands in MuJoCo Warp (the env, one world) and in plain
 MuJoCo (the bundle alone: its ONNX policy through onnxruntime, its MJCF, its contract's control loop), side by
-side: command tracking, falls, torques, power, base height, as a table, a JSON record and a plot.
+side: command tracking, falls, torques, power, base height and the height of the bodies a task is judged by
+(CubeBot's corner), as a table, a JSON record and a plot.
 
 Both start from the env's reset state of world 0 (the default pose at the task's start height, at rest; the
 task's own start distribution where it randomizes more, e.g. CubeBot's orientation). The env runs without
@@ -14,6 +15,7 @@ import dataclasses
 import json
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import torch
 
@@ -96,6 +98,7 @@ class Trace:
     torques: list = dataclasses.field(default_factory=list)
     dof_vel: list = dataclasses.field(default_factory=list)
     fell: list = dataclasses.field(default_factory=list)
+    body_heights: list = dataclasses.field(default_factory=list)  # one per judged body
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: np.asarray(v, dtype=np.float64) for k, v in dataclasses.asdict(self).items()}
@@ -105,9 +108,18 @@ def commands_per_step(segments: list[Segment]) -> np.ndarray:
     return np.concatenate([np.repeat(s.command[None], s.steps, axis=0) for s in segments])
 
 
+def body_ids(model: mujoco.MjModel, names: list[str]) -> list[int]:
+    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) for name in names]
+    missing = [name for name, i in zip(names, ids, strict=True) if i < 0]
+    if missing:
+        raise ValueError(f"no body named {', '.join(missing)} in the model")
+    return ids
+
+
 def run_warp(env, policy, commands: np.ndarray) -> Trace:
     """The env (world 0) under ``policy`` (rsl-rl's actor) with ``commands`` (steps, 3) written every step."""
     trace = Trace()
+    bodies = body_ids(env.mj_model, list(env.judged_bodies().values()))
     with torch.inference_mode():
         for command in commands:
             if env.commands.shape[1]:
@@ -121,12 +133,16 @@ def run_warp(env, policy, commands: np.ndarray) -> Trace:
             trace.torques.append(env.torques[0].cpu().numpy().copy())
             trace.dof_vel.append(env.dof_vel[0].cpu().numpy().copy())
             trace.fell.append(bool(env.reset_buf[0]) and not bool(env.time_out_buf[0]))
+            trace.body_heights.append(env.body_pos[0, bodies, 2].cpu().numpy().copy())
     return trace
 
 
-def run_mujoco(robot: MujocoRobot, policy: OnnxPolicy, commands: np.ndarray, start: tuple) -> Trace:
-    """Plain MuJoCo from the state ``start`` (qpos, qvel) with ``commands``; a fall restarts it from there."""
+def run_mujoco(robot: MujocoRobot, policy: OnnxPolicy, commands: np.ndarray, start: tuple,
+               judged_bodies: list[str]) -> Trace:
+    """Plain MuJoCo from the state ``start`` (qpos, qvel) with ``commands``; a fall restarts it from there.
+    ``judged_bodies``: bodies of the bundle's MJCF whose heights are recorded."""
     trace = Trace()
+    bodies = body_ids(robot.model, judged_bodies)
     robot.reset(*start)
     for command in commands:
         robot.step(policy(robot.observation(command)))
@@ -137,6 +153,7 @@ def run_mujoco(robot: MujocoRobot, policy: OnnxPolicy, commands: np.ndarray, sta
         trace.base_height.append(float(s.root_pos[2]))
         trace.torques.append(robot.torques.copy())
         trace.dof_vel.append(s.dof_vel)
+        trace.body_heights.append(robot.data.xpos[bodies, 2].copy())
         fell = robot.fallen()
         trace.fell.append(fell)
         if fell:
@@ -144,8 +161,11 @@ def run_mujoco(robot: MujocoRobot, policy: OnnxPolicy, commands: np.ndarray, sta
     return trace
 
 
-def summarize(trace: Trace, segments: list[Segment], torque_limit: np.ndarray, commanded: bool) -> dict:
-    """Whole-run metrics and, per segment, the mean measured velocities over its second half."""
+def summarize(trace: Trace, segments: list[Segment], torque_limit: np.ndarray, commanded: bool,
+              judged: list[str]) -> dict:
+    """Whole-run metrics and, per segment, the mean measured velocities over its second half. ``judged``: the
+    labels of the trace's body heights, each reported as its mean over the run's second half (evaluate.py's
+    measure: CubeBot swings its corner up in the first)."""
     a = trace.arrays()
     tau = np.abs(a["torques"])
     out = {}
@@ -160,6 +180,8 @@ def summarize(trace: Trace, segments: list[Segment], torque_limit: np.ndarray, c
         if limited.any() else 0.0
     out["mean power (W)"] = float(np.abs(a["torques"] * a["dof_vel"]).sum(axis=1).mean())
     out["mean base height (m)"] = float(a["base_height"].mean())
+    for i, label in enumerate(judged):
+        out[f"{label}, 2nd half (m)"] = float(a["body_heights"][len(a["body_heights"]) // 2:, i].mean())
     measured = []
     for s in segments:
         half = slice(s.start + s.steps // 2, s.start + s.steps)
@@ -190,7 +212,8 @@ def format_report(result: dict) -> str:
     return "\n".join(lines)
 
 
-def plot_comparison(traces: dict[str, Trace], dt: float, path: Path, title: str, commanded: bool) -> Path:
+def plot_comparison(traces: dict[str, Trace], dt: float, path: Path, title: str, commanded: bool,
+                    judged: list[str]) -> Path:
     arrays = {name: t.arrays() for name, t in traces.items()}
     first = next(iter(arrays.values()))
     panels: dict[str, dict[str, np.ndarray]] = {}
@@ -201,6 +224,8 @@ def plot_comparison(traces: dict[str, Trace], dt: float, path: Path, title: str,
             panels[label] = {name: a[key][:, column] if column is not None else a[key] for name, a in arrays.items()}
             panels[label]["cmd"] = first["command"][:, cmd]  # last: the simulators keep their colours in every panel
     panels["base height (m)"] = {name: a["base_height"] for name, a in arrays.items()}
+    for i, label in enumerate(judged):
+        panels[f"{label} (m)"] = {name: a["body_heights"][:, i] for name, a in arrays.items()}
     panels["mean |joint torque| (N m)"] = {name: np.abs(a["torques"]).mean(axis=1) for name, a in arrays.items()}
     panels["mean |joint speed| (rad/s)"] = {name: np.abs(a["dof_vel"]).mean(axis=1) for name, a in arrays.items()}
     return plot_traces(panels, dt, path, title=title)
@@ -216,17 +241,19 @@ def compare(env, policy, bundle: Bundle, task: str, checkpoint: Path, segment_s:
     env.reset()
     start = (env.sim.qpos[0].cpu().numpy().astype(np.float64), env.sim.qvel[0].cpu().numpy().astype(np.float64))
     robot = MujocoRobot(bundle, perturbation)
+    judged = env.judged_bodies()
     traces = {SIMULATORS[0]: run_warp(env, policy, commands),
-              SIMULATORS[1]: run_mujoco(robot, OnnxPolicy(bundle), commands, start)}
+              SIMULATORS[1]: run_mujoco(robot, OnnxPolicy(bundle), commands, start, list(judged.values()))}
     commanded = bool(contract["commands"]["names"])
     result = {"task": task, "checkpoint": str(checkpoint), "bundle": str(bundle.folder),
               "duration_s": len(commands) * contract["control"]["dt"], "commands": contract["commands"]["names"],
+              "judged_bodies": judged,
               "perturbation": {**dataclasses.asdict(perturbation), "description": perturbation.describe()},
               "simulators": list(SIMULATORS),
               "segments": [{"label": s.label, "command": s.command.tolist(), "start_step": s.start,
                             "steps": s.steps} for s in segments]}
     for name, trace in traces.items():
-        result[name] = summarize(trace, segments, robot.torque_limit, commanded)
+        result[name] = summarize(trace, segments, robot.torque_limit, commanded, list(judged))
     return result, traces
 
 
@@ -237,5 +264,6 @@ def write_report(result: dict, traces: dict[str, Trace], dt: float, stem: Path) 
     json_path.write_text(json.dumps(result, indent=2))
     title = f"{result['task']} {Path(result['checkpoint']).name}: MuJoCo Warp vs MuJoCo " \
             f"(perturbation: {result['perturbation']['description']})"
-    png = plot_comparison(traces, dt, stem.with_suffix(".png"), title, bool(result["commands"]))
+    png = plot_comparison(traces, dt, stem.with_suffix(".png"), title, bool(result["commands"]),
+                          list(result["judged_bodies"]))
     return json_path, png

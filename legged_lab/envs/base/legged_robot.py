@@ -671,6 +671,11 @@ class LeggedRobot(VecEnv):
         """Task-level per-episode results derived from evaluate.py's per-episode metrics."""
         return {}
 
+    def judged_bodies(self) -> dict[str, str]:
+        """Bodies whose height the task is judged by ({label: body name}); sim2sim.py reports each one's height
+        in both simulators. Command tracking needs none."""
+        return {}
+
     def play_traces(self, num_worlds: int = 1) -> dict[str, dict[str, torch.Tensor]]:
         """Values of world 0 that play.py records every step and plots."""
         return {

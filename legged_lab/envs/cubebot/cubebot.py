@@ -137,6 +137,9 @@ class CubeBot(LeggedRobot):
         # Face 0.33 m, edge about 0.45 m, corner about 0.55 m: 0.5 m separates a corner from an edge.
         return {"standing_on_corner": (episode["corner_height/second_half_mean"] >= 0.5).float()}
 
+    def judged_bodies(self) -> dict[str, str]:
+        return {"corner height": self.cfg.asset.reward_corner}
+
     def play_traces(self, num_worlds: int = 3) -> dict[str, dict[str, torch.Tensor]]:
         k = min(num_worlds, self.num_envs)
         wheels = {f"env{w} {name.replace('_joint', '')}": self.dof_vel[w, i]
