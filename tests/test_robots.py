@@ -17,6 +17,7 @@ from conftest import make_deterministic
 
 from legged_lab import task_registry
 from legged_lab.envs.cassie.cassie import Cassie
+from legged_lab.robots.description import build_robot
 from legged_lab.runs.runner import make_runner
 
 # task -> (total mass in kg, a foot body, its position at zero joint angles in the root frame in m)
@@ -152,3 +153,19 @@ def test_cassie_falling_on_its_pelvis_ends_the_episode_with_the_termination_pena
     assert not bool(env.time_out_buf.any())
     termination = env.step_rewards["termination"]
     torch.testing.assert_close(termination, torch.full((2,), -200.0 * env.dt))
+
+
+def test_a_heightfield_leaves_the_model_the_robots_extent():
+    """MuJoCo scales the camera's near plane (and the viewer's arrows) by the model's extent. A1's extent on its
+    rough terrain is the one it has on a plane, its robot's size, so the tracking camera 2 m away sees it; the
+    far plane still reaches across the terrain."""
+    models = {}
+    for task in ("a1_flat", "a1"):
+        env_cfg, _ = task_registry.get_cfgs(task)
+        models[task] = build_robot(env_cfg.asset, env_cfg.sim, env_cfg.terrain, env_cfg.viewer.camera_distance).model
+    flat, rough = models["a1_flat"], models["a1"]
+    assert 0.5 < flat.stat.extent < 0.7  # the robot's bounding box (0.57 m long, 0.6 m tall legs included)
+    assert rough.stat.extent == pytest.approx(flat.stat.extent)
+    assert rough.vis.map.znear * rough.stat.extent < 0.02  # m
+    terrain = 2.0 * np.linalg.norm(rough.hfield_size[0, :2])
+    assert rough.vis.map.zfar * rough.stat.extent >= terrain
