@@ -156,9 +156,9 @@ def test_cassie_falling_on_its_pelvis_ends_the_episode_with_the_termination_pena
 
 
 def test_a_heightfield_leaves_the_model_the_robots_extent():
-    """MuJoCo scales the camera's near plane (and the viewer's arrows) by the model's extent. A1's extent on its
-    rough terrain is the one it has on a plane, its robot's size, so the tracking camera 2 m away sees it; the
-    far plane still reaches across the terrain."""
+    """MuJoCo scales the camera's near plane (and the viewer's arrows) by the model's extent, and its viewer looks
+    at the model's centre. A1's extent and centre on its rough terrain are the ones it has on a plane, its robot's,
+    so the tracking camera 2 m away sees it; the far plane still reaches across the terrain."""
     models = {}
     for task in ("a1_flat", "a1"):
         env_cfg, _ = task_registry.get_cfgs(task)
@@ -166,6 +166,7 @@ def test_a_heightfield_leaves_the_model_the_robots_extent():
     flat, rough = models["a1_flat"], models["a1"]
     assert 0.5 < flat.stat.extent < 0.7  # the robot's bounding box (0.57 m long, 0.6 m tall legs included)
     assert rough.stat.extent == pytest.approx(flat.stat.extent)
+    np.testing.assert_allclose(rough.stat.center, flat.stat.center, atol=1e-9)  # where MuJoCo's viewer looks
     assert rough.vis.map.znear * rough.stat.extent < 0.02  # m
     terrain = 2.0 * np.linalg.norm(rough.hfield_size[0, :2])
     assert rough.vis.map.zfar * rough.stat.extent >= terrain

@@ -381,9 +381,10 @@ def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -
         effort.append(limit.effort)
 
     apply_options(spec.option, sim_cfg)
-    # MuJoCo scales the camera's near plane, the viewer's contact arrows and frames by the model's extent, which
-    # a heightfield of 100 m and more would set (the near plane 2.5 m away hid an A1 from its tracking camera).
-    spec.stat.extent = _robot_extent(order)
+    # MuJoCo scales the camera's near plane, the viewer's contact arrows and frames by the model's extent, and its
+    # viewer looks at the model's centre: a heightfield of 100 m and more would set both (the near plane 2.5 m away
+    # hid an A1 from its tracking camera).
+    spec.stat.center, spec.stat.extent = _robot_bounds(order)
     spec.visual.map.zfar = max(spec.visual.map.zfar, order.stat.extent / spec.stat.extent)  # the whole terrain
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 720
@@ -475,17 +476,18 @@ def _add_heightfield(spec: mujoco.MjSpec, terrain_cfg):
     return terrain
 
 
-def _robot_extent(model: mujoco.MjModel) -> float:
-    """The largest side of the robot's bounding box at its reference pose, as MuJoCo computes the extent of a
-    model whose floor is a plane (the floor, an infinite plane, does not count there)."""
+def _robot_bounds(model: mujoco.MjModel) -> tuple[np.ndarray, float]:
+    """The centre and the largest side of the robot's bounding box at its reference pose: MuJoCo's own centre and
+    extent of a model whose floor is a plane (an infinite plane does not count there)."""
+    robot = model.geom_bodyid > 0
+    if not robot.any():  # a robot of bodies only: MuJoCo's own values
+        return model.stat.center.copy(), float(model.stat.extent)
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
-    robot = model.geom_bodyid > 0
-    if not robot.any():  # a robot of bodies only: MuJoCo's own value
-        return float(model.stat.extent)
     radius = model.geom_rbound[robot, None]
-    centres = data.geom_xpos[robot]
-    return float(((centres + radius).max(axis=0) - (centres - radius).min(axis=0)).max())
+    lo = (data.geom_xpos[robot] - radius).min(axis=0)
+    hi = (data.geom_xpos[robot] + radius).max(axis=0)
+    return 0.5 * (lo + hi), float((hi - lo).max())
 
 
 def _add_camera(spec: mujoco.MjSpec, root, distance: float) -> None:
