@@ -142,7 +142,6 @@ def test_primitives_replace_a_collision_mesh_by_the_box_of_its_bounds(robot_file
 
 
 def test_collada_mesh_is_converted(robot_files, tmp_path, monkeypatch):
-    pytest.importorskip("collada")
     root, urdf = robot_files
     monkeypatch.setattr(description, "MESH_CACHE", tmp_path / "cache")
     trimesh.creation.box(extents=(0.1, 0.2, 0.3)).export(root / "my_robot_pkg" / "meshes" / "shell.dae")
