@@ -22,6 +22,7 @@ select_gl_backend()
 import torch  # noqa: E402
 
 from legged_lab import task_registry  # noqa: E402
+from legged_lab.deploy import sim2sim  # noqa: E402
 from legged_lab.task_registry import TaskOptions  # noqa: E402
 from legged_lab.utils.plots import pyplot, save_figure  # noqa: E402
 from legged_lab.utils.render import VideoRecorder  # noqa: E402
@@ -38,13 +39,7 @@ TILES = {
 def frame(task: str, terrain_type: str, level: int, settle_s: float):
     """The tracking camera's frame of ``task``'s robot on the tile (``terrain_type``, ``level``)."""
     env_cfg, _ = task_registry.get_cfgs(task)
-    env_cfg.env.num_envs = 1
-    env_cfg.noise.add_noise = False
-    env_cfg.domain_rand.push_robots = False
-    env_cfg.domain_rand.randomize_friction = False
-    env_cfg.domain_rand.randomize_base_mass = False
-    env_cfg.init_state.joint_pos_scale_range = [1.0, 1.0]
-    env_cfg.init_state.base_vel_range = [0.0, 0.0]
+    sim2sim.prepare_env_cfg(env_cfg, settle_s)  # one world, no randomization, the default pose at rest
     env, _ = task_registry.make_env(task, TaskOptions(device="cpu", seed=1), env_cfg=env_cfg, seed=1)
     columns = [i for i, name in enumerate(env.terrain.tile_types) if name == terrain_type]
     if not columns:
