@@ -116,10 +116,11 @@ def body_ids(model: mujoco.MjModel, names: list[str]) -> list[int]:
     return ids
 
 
-def run_warp(env, policy, commands: np.ndarray) -> Trace:
-    """The env (world 0) under ``policy`` (rsl-rl's actor) with ``commands`` (steps, 3) written every step."""
+def run_warp(env, policy, commands: np.ndarray, judged_bodies: list[str]) -> Trace:
+    """The env (world 0) under ``policy`` (rsl-rl's actor) with ``commands`` (steps, 3) written every step.
+    ``judged_bodies``: bodies of the env's model whose heights are recorded."""
     trace = Trace()
-    bodies = body_ids(env.mj_model, list(env.judged_bodies().values()))
+    bodies = body_ids(env.mj_model, judged_bodies)
     with torch.inference_mode():
         for command in commands:
             if env.commands.shape[1]:
@@ -242,8 +243,9 @@ def compare(env, policy, bundle: Bundle, task: str, checkpoint: Path, segment_s:
     start = (env.sim.qpos[0].cpu().numpy().astype(np.float64), env.sim.qvel[0].cpu().numpy().astype(np.float64))
     robot = MujocoRobot(bundle, perturbation)
     judged = env.judged_bodies()
-    traces = {SIMULATORS[0]: run_warp(env, policy, commands),
-              SIMULATORS[1]: run_mujoco(robot, OnnxPolicy(bundle), commands, start, list(judged.values()))}
+    names = list(judged.values())
+    traces = {SIMULATORS[0]: run_warp(env, policy, commands, names),
+              SIMULATORS[1]: run_mujoco(robot, OnnxPolicy(bundle), commands, start, names)}
     commanded = bool(contract["commands"]["names"])
     result = {"task": task, "checkpoint": str(checkpoint), "bundle": str(bundle.folder),
               "duration_s": len(commands) * contract["control"]["dt"], "commands": contract["commands"]["names"],
