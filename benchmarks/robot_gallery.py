@@ -45,14 +45,14 @@ def frame(task: str, terrain_type: str, level: int, settle_s: float):
     if not columns:
         raise SystemExit(f"error: task {task} has no {terrain_type!r} tiles; its types: "
                          f"{sorted(set(env.terrain.tile_types))}")
-    env.terrain_levels[0], env.terrain_types[0] = level, columns[0]
-    env.env_origins[0] = env.terrain_origins[level, columns[0]]
+    env.assign_tiles(torch.tensor([level], device=env.device), torch.tensor([columns[0]], device=env.device))
     env.reset()
     actions = torch.zeros(1, env.num_actions)
     with torch.inference_mode():
         for _ in range(int(round(settle_s / env.dt))):
             env.step(actions)
-    recorder = VideoRecorder(env.sim, width=env_cfg.viewer.width, height=env_cfg.viewer.height)
+    v = env_cfg.viewer
+    recorder = VideoRecorder(env.sim, v.width, v.height, v.camera)
     recorder.capture()
     recorder.close()
     return recorder.frames[0]

@@ -102,8 +102,7 @@ def restore_curriculum(env, infos: dict | None) -> None:
     levels = levels.to(env.terrain_levels.device)
     if levels.numel() != env.num_envs:  # another world count: each world draws one of the saved levels
         levels = levels[torch.randint(levels.numel(), (env.num_envs,), device=levels.device)]
-    env.terrain_levels[:] = levels.clamp(0, env.max_terrain_level - 1)
-    env.env_origins[:] = env.terrain_origins[env.terrain_levels, env.terrain_types]
+    env.assign_tiles(levels.clamp(0, env.max_terrain_level - 1))
     # This reset moves the robots, it does not end an episode the curriculum should judge.
     ready, env._curriculum_ready = getattr(env, "_curriculum_ready", True), False
     try:

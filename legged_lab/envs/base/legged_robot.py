@@ -623,7 +623,14 @@ class LeggedRobot(VecEnv):
         levels = self.terrain_levels + move_up.long() - move_down.long()
         levels = torch.where(levels >= self.max_terrain_level,
                              torch.randint_like(levels, self.max_terrain_level), levels.clamp(min=0))
-        self.terrain_levels[:] = torch.where(mask, levels, self.terrain_levels)
+        self.assign_tiles(torch.where(mask, levels, self.terrain_levels))
+
+    def assign_tiles(self, levels: torch.Tensor, types: torch.Tensor | None = None) -> None:
+        """Give every world the terrain tile (``levels``, ``types``; types unchanged when None) and its origin,
+        in place so that a captured step keeps its buffers; each robot moves there at its next reset."""
+        self.terrain_levels[:] = levels
+        if types is not None:
+            self.terrain_types[:] = types
         self.env_origins[:] = self.terrain_origins[self.terrain_levels, self.terrain_types]
 
     def _measure_heights(self) -> torch.Tensor:
