@@ -357,6 +357,29 @@ def test_euler_matches_implicitfast_for_a_motor_driven_robot():
     assert not damped.mj_model.opt.disableflags & eulerdamp
 
 
+def test_solver_accuracy_measures_the_distance_to_the_converged_step():
+    """benchmarks/solver_accuracy.py: a setting equal to the reference lands on the reference's step, and
+    fewer Newton iterations land farther from it; on a heightfield the worlds start off the spawn platforms."""
+    module = load_benchmark("solver_accuracy")
+    result = module.solver_accuracy("anymal_flat", [(1, 1), (4, 8), (30, 50)], steps=4, num_envs=4, device="cpu",
+                                    overrides=[], reference=(30, 50), skip_steps=3)
+    one, four, same = result["settings"]
+    assert same["relative_error_p99"] < 1e-4 and same["base_speed_error_p99"] < 1e-6
+    assert one["relative_error_median"] > four["relative_error_median"] + 0.05
+    assert one["share_at_iteration_cap"] == 1.0 and one["samples"] == 4 * 4 * 4  # steps x decimation x worlds
+
+    from legged_lab import task_registry
+    from legged_lab.task_registry import TaskOptions
+
+    env, _ = task_registry.make_env("anymal_rough", TaskOptions(device="cpu", num_envs=16, overrides=[
+        "terrain.num_rows=4", "terrain.num_cols=4", "terrain.terrain_proportions={'stairs_up': 1.0}"]))
+    module.place_on_the_terrain(env, torch.Generator().manual_seed(0))
+    off_centre = (env.root_pos[:, :2] - env.env_origins[:, :2]).abs().amax(dim=1)
+    assert (off_centre > env.cfg.terrain.platform_size / 2).float().mean() > 0.5  # most are off the platforms
+    clearance = env.root_pos[:, 2] - env.height_lookup(env.root_pos[:, :2])
+    assert clearance.min() >= env.init_root_pos[2] - 1e-5  # above the ground under them, not inside a step
+
+
 def test_unknown_simulator_option_is_one_clear_error():
     from legged_lab.envs.base.legged_robot import LeggedRobot
     from legged_lab.utils.config import ConfigError
