@@ -100,8 +100,9 @@ class AnymalCRoughCfg(AnymalCFlatCfg):
     class domain_rand(AnymalCFlatCfg.domain_rand):
         friction_range = [0.5, 1.25]  # legged_gym's base range; averaged with the ground it acts as [0.75, 1.125]
 
-    # the base solver (10/20 iterations, implicitfast): the flat task's 4/8 and euler are measured on flat ground only
-    class sim(LeggedRobotCfg.sim):
+    # the flat task's solver (4/8 Newton iterations, euler): on the curriculum terrain a 4/8 step lands as close to
+    # a converged one as on flat ground (benchmarks/solver_accuracy.py, docs/performance.md)
+    class sim(AnymalCFlatCfg.sim):
         pass
 
     class rewards(AnymalCFlatCfg.rewards):
@@ -117,6 +118,12 @@ class AnymalCRoughCfgPPO(LeggedRobotCfgPPO):
 
     class runner(LeggedRobotCfgPPO.runner):
         experiment_name = "rough_anymal_c"  # legged_gym's log folder of the task
+
+    class actor(LeggedRobotCfgPPO.actor):
+        class distribution_cfg(LeggedRobotCfgPPO.actor.distribution_cfg):
+            # at legged_gym's 1.0, 99 % of a fresh policy's rewards clip to 0 on this terrain (77 % at 0.5), as on
+            # flat ground, where 1.0 learned late or not at all (benchmarks/reward_signal.py, docs/results.md)
+            init_std = 0.5
 
     class algorithm(LeggedRobotCfgPPO.algorithm):
         capture_update = True  # CUDA: the same update as one graph replay per mini-batch step, as anymal_flat's
