@@ -197,6 +197,20 @@ def test_curriculum_moves_levels(rough_env):
     assert env.terrain_levels[0] == 0 and 0 <= int(env.terrain_levels[1]) < 3
 
 
+def test_a_world_reset_for_unstable_physics_keeps_its_level(rough_env):
+    """A world whose physics failed (thrown far, or short of its command) is not judged by the curriculum."""
+    env = rough_env
+    env.reset()
+    env.assign_tiles(torch.tensor([1, 1, 1, 1]))
+    env.commands[:, :2] = torch.tensor([1.0, 0.0])
+    # Worlds 0 and 1 were thrown 5 m, worlds 2 and 3 got 1 m of a commanded 10 m; 1 and 3 were unstable.
+    env.root_pos[:, :2] = env.env_origins[:, :2] + torch.tensor([[5.0, 0.0], [5.0, 0.0], [1.0, 0.0], [1.0, 0.0]])
+    env.unstable[:] = torch.tensor([False, True, False, True])
+    env.reset_idx(torch.ones(4, dtype=torch.bool))
+    assert env.terrain_levels.tolist() == [2, 1, 0, 1]
+    torch.testing.assert_close(env.env_origins, env.terrain_origins[env.terrain_levels, env.terrain_types])
+
+
 # ------------------------------------------------------------------------------------------------
 # terrain types by name; legged_gym's stepping stones, gaps and pits
 def single_type(name: str, rows: int = 10):

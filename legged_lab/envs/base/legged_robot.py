@@ -547,7 +547,9 @@ class LeggedRobot(VecEnv):
             self._update_logs(mask)
             return
         if self.heightfield and self.cfg.terrain.curriculum and self._curriculum_ready:
-            self._update_terrain_curriculum(mask)  # reads where the robots got to: before the reset
+            # reads where the robots got to: before the reset. An unstable world's episode ended by a physics
+            # failure, not by the robot: it keeps its level.
+            self._update_terrain_curriculum(mask & ~self.unstable)
         self.sim.reset(mask)
         self.actuator.reset(mask)
         self._reset_dofs(mask)
