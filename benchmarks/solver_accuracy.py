@@ -62,7 +62,7 @@ class _StepComparison:
         self.sim = _simulator_with(env, solver)
         self.relative, self.base_speed, self.at_cap = [], [], []
 
-    def step_from(self, state: dict[str, torch.Tensor], reference_qvel: torch.Tensor) -> None:
+    def step_from(self, state: dict[str, torch.Tensor], reference_qvel: torch.Tensor, record: bool) -> None:
         sim = self.sim
         sim.qpos.copy_(state["qpos"])
         sim.qvel.copy_(state["qvel"])
@@ -70,6 +70,8 @@ class _StepComparison:
         for name, values in state["fields"].items():
             sim.model_fields[name].copy_(values)
         sim.step(contact_forces=False)
+        if not record:  # a step that only keeps the warm start current
+            return
         reference_change = reference_qvel - state["qvel"]
         error = sim.qvel - reference_qvel
         self.relative.append(error.norm(dim=1) / reference_change.norm(dim=1).clamp(min=1e-6))
@@ -119,19 +121,19 @@ def solver_accuracy(task: str, solvers: list[tuple[int, int]], steps: int, num_e
     sim = env.sim
     physics_step = sim.step
     recording = False
+    reference_at_cap = []
 
     def compared_step(contact_forces: bool = True) -> None:
-        if not recording:
-            return physics_step(contact_forces)
         state = {"qpos": sim.qpos.clone(), "qvel": sim.qvel.clone(), "ctrl": sim.ctrl.clone(),
                  "fields": {name: values.clone() for name, values in sim.model_fields.items()}}
         physics_step(contact_forces)
+        if recording:
+            reference_at_cap.append(sim.solver_iterations >= reference[0])
         for comparison in comparisons:
-            comparison.step_from(state, sim.qvel)
+            comparison.step_from(state, sim.qvel, recording)
 
     sim.step = compared_step
     generator = torch.Generator(device=env.device).manual_seed(seed)
-    reference_at_cap = []
     with torch.inference_mode():
         if env.heightfield:
             place_on_the_terrain(env, generator)
@@ -139,8 +141,6 @@ def solver_accuracy(task: str, solvers: list[tuple[int, int]], steps: int, num_e
             recording = k >= skip_steps
             actions = torch.randn(env.num_envs, env.num_actions, generator=generator, device=env.device) * action_std
             env.step(actions)
-            if recording:
-                reference_at_cap.append(sim.solver_iterations >= reference[0])
     return {"task": task, "num_envs": num_envs, "control_steps": steps, "action_std": action_std,
             "integrator": env.cfg.sim.integrator, "reference": list(reference),
             "reference_share_at_iteration_cap": float(torch.cat(reference_at_cap).float().mean()),
