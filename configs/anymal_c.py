@@ -121,8 +121,8 @@ class AnymalCRoughCfgPPO(LeggedRobotCfgPPO):
 
     class actor(LeggedRobotCfgPPO.actor):
         class distribution_cfg(LeggedRobotCfgPPO.actor.distribution_cfg):
-            # at legged_gym's 1.0, 99 % of a fresh policy's rewards clip to 0 on this terrain (77 % at 0.5), as on
-            # flat ground, where 1.0 learned late or not at all (benchmarks/reward_signal.py, docs/results.md)
+            # at legged_gym's 1.0, 99 % of a fresh policy's rewards clip to 0 on this terrain (ANYmal C and B alike;
+            # 77-86 % at 0.5), as on flat ground, where 1.0 learned late or not at all (benchmarks/reward_signal.py)
             init_std = 0.5
 
     class algorithm(LeggedRobotCfgPPO.algorithm):
