@@ -48,6 +48,7 @@ BAD_ENV_VALUES = [
     ("sim.ls_iterations", 0, "integer >= 1"),
     ("commands.resampling_time", 0.0, "number > 0"),
     ("commands.num_commands", 2, "one of"),
+    ("commands.num_commands", 0, "one of 3, 4"),  # tracking rewards, observation and metrics read 3 columns
     ("init_state.pos", [0.0, 0.0], "3 numbers"),
     ("init_state.lin_vel", [0.0], "3 numbers"),
     ("init_state.ang_vel", [0.0, 0.0, 0.0, 0.0], "3 numbers"),
@@ -94,6 +95,31 @@ def test_cubebot_corner_start_fraction_is_a_share(no_robot, value):
     cfg.env.num_envs = 1
     cfg.init_state.corner_start_fraction = value
     with pytest.raises(ConfigError, match=r"init_state\.corner_start_fraction=.*\[0, 1\]"):
+        CubeBot(cfg, device="cpu")
+
+
+def test_a_heading_command_needs_the_heading_column(no_robot):
+    cfg, _ = task_registry.get_cfgs("anymal_rough")  # heading_command=True
+    cfg.env.num_envs = 1
+    cfg.commands.num_commands = 3
+    with pytest.raises(ConfigError, match=r"heading_command=True needs commands\.num_commands=4"):
+        LeggedRobot(cfg, device="cpu")
+
+
+def test_three_command_columns_without_a_heading_step():
+    cfg, _ = task_registry.get_cfgs("anymal_flat")  # heading_command=False
+    cfg.env.num_envs = 2
+    cfg.commands.num_commands = 3
+    env = LeggedRobot(cfg, device="cpu")
+    env.step(torch.zeros(2, env.num_actions))
+    assert env.commands.shape == (2, 3) and set(env.task_metrics()) == {"lin_vel_error", "yaw_rate_error"}
+
+
+def test_cubebot_takes_no_commands(no_robot):
+    cfg, _ = task_registry.get_cfgs("cubebot")
+    cfg.env.num_envs = 1
+    cfg.commands.num_commands = 4
+    with pytest.raises(ConfigError, match=r"commands\.num_commands=4 is not allowed: it must be one of 0"):
         CubeBot(cfg, device="cpu")
 
 

@@ -89,8 +89,9 @@ def get_by_path(cfg: Any, path: str, default: Any = _MISSING) -> Any:
 
 def check_values(cfg: Any, rules: Iterable[tuple[str, Allowed]]) -> None:
     """Raise a ConfigError for the first value of ``cfg`` its rule does not allow. A field the config does not
-    have is skipped (a section rsl-rl makes optional, or a user's config without it)."""
-    for path, allowed in rules:
+    have is skipped (a section rsl-rl makes optional, or a user's config without it). A later rule for a field
+    replaces an earlier one, so a subclass's ``config_rules`` can narrow or widen the base's."""
+    for path, allowed in dict(rules).items():
         value = get_by_path(cfg, path, _MISSING)
         if value is not _MISSING and not allowed.test(value):
             raise ConfigError(f"{path}={value!r} is not allowed: it must be {allowed.text}")

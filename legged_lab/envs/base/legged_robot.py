@@ -113,6 +113,9 @@ class LeggedRobot(VecEnv):
     def __init__(self, cfg: LeggedRobotCfg, device: str = "cpu") -> None:
         check_device(device)
         check_values(cfg, self.config_rules)
+        if cfg.commands.heading_command and cfg.commands.num_commands != 4:
+            raise ConfigError(f"commands.heading_command=True needs commands.num_commands=4 (the heading is the 4th "
+                              f"column), not {cfg.commands.num_commands}: set num_commands=4 or heading_command=False")
         self.cfg = cfg
         self.device = torch.device(device if device != "cuda" else "cuda:0")
         self.num_envs = int(cfg.env.num_envs)

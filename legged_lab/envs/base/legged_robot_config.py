@@ -85,7 +85,7 @@ class LeggedRobotCfg(BaseConfig):
         measured_points_y = [-0.5, -0.4, -0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5]  # m, y of the scan points
 
     class commands:
-        num_commands = 4  # command columns: lin_vel_x, lin_vel_y, ang_vel_yaw, heading (0: no commands)
+        num_commands = 4  # command columns: lin_vel_x, lin_vel_y, ang_vel_yaw, heading (3: no heading column)
         resampling_time = 10.0  # s between command resamplings
         heading_command = True  # sample a heading and turn the heading error into the yaw-rate command
         heading_stiffness = 0.5  # 1/s; yaw-rate command = stiffness * heading error, clipped to ranges.ang_vel_yaw
@@ -323,7 +323,7 @@ ENV_RULES = (
     ("terrain.terrain_proportions", non_negative_shares(8)),  # a dict, or legged_gym's list of its 8 types
     ("terrain.platform_size", NON_NEGATIVE),
     ("terrain.spawn_xy_range", NON_NEGATIVE),
-    ("commands.num_commands", one_of(0, 3, 4)),  # the observation takes 3 columns, the heading is the 4th
+    ("commands.num_commands", one_of(3, 4)),  # observation, rewards and metrics read 3 columns; the heading is the 4th
     ("commands.resampling_time", POSITIVE),
     ("commands.heading_stiffness", NON_NEGATIVE),
     ("commands.small_command_threshold", NON_NEGATIVE),

@@ -15,11 +15,12 @@ from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.envs.base.terms import observation
 from legged_lab.utils.config import ConfigError
 from legged_lab.utils.math import quat_mul_matrix, quat_rotate
-from legged_lab.utils.validation import FRACTION, NON_NEGATIVE
+from legged_lab.utils.validation import FRACTION, NON_NEGATIVE, one_of
 
 
 class CubeBot(LeggedRobot):
     config_rules = LeggedRobot.config_rules + (
+        ("commands.num_commands", one_of(0)),  # the cube is commanded nothing: no term reads a command
         ("init_state.corner_start_fraction", FRACTION),  # a share of the resets
         ("init_state.corner_start_tilt", NON_NEGATIVE),
         ("init_state.drop_height", NON_NEGATIVE),
