@@ -247,3 +247,22 @@ def test_train_choices_rsl_rl_would_reject_or_ignore_are_one_config_error(cfgs, 
     apply_overrides(env_cfg, train_cfg, [f"{key}={value}"])
     with pytest.raises(ConfigError, match=rf"unknown {key} '{value}'; use one of \["):
         train_cfg_to_rsl_rl(train_cfg)
+
+
+@pytest.mark.parametrize("logger, writer", [("wandb", "WandbLogWriter"), ("neptune", "NeptuneLogWriter")])
+def test_a_wandb_or_neptune_run_names_its_project_to_rsl_rls_writer(cfgs, logger, writer):
+    import inspect
+
+    from rsl_rl.utils.utils import resolve_class
+
+    from legged_lab.envs.base.legged_robot_config import train_cfg_to_rsl_rl
+
+    env_cfg, train_cfg = cfgs
+    apply_overrides(env_cfg, train_cfg, [f"runner.logger={logger}"])
+    writer_class, kwargs = resolve_class(train_cfg_to_rsl_rl(train_cfg)["logger"])
+    assert writer_class.__name__ == writer and kwargs == {"project_name": train_cfg.runner.experiment_name}
+    inspect.signature(writer_class).bind(log_dir="logs/run", **kwargs)  # the writer takes exactly these
+    apply_overrides(env_cfg, train_cfg, ["runner.log_project=my_project"])
+    assert resolve_class(train_cfg_to_rsl_rl(train_cfg)["logger"])[1] == {"project_name": "my_project"}
+    apply_overrides(env_cfg, train_cfg, ["runner.logger=tensorboard"])
+    assert train_cfg_to_rsl_rl(train_cfg)["logger"] == "tensorboard"

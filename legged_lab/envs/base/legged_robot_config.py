@@ -258,7 +258,8 @@ class LeggedRobotCfgPPO(BaseConfig):
         resume = False  # load a checkpoint (load_run, checkpoint) before training
         load_run = "-1"  # run folder to load: its name or path; -1: the newest with a checkpoint
         checkpoint = -1  # iteration of the model_<iteration>.pt to load; -1: the newest
-        logger = "tensorboard"  # rsl-rl's log writer: "tensorboard", "wandb" or "neptune"
+        logger = "tensorboard"  # log writer: "tensorboard", "wandb" or "neptune" (these also write tensorboard files)
+        log_project = ""  # W&B or Neptune project the run is logged into ("": experiment_name); tensorboard ignores it
         # rsl-rl's NaN check of every step (four host round trips); the env checks every sim.overflow_check_interval
         check_for_nan = False
         # torch.compile mode of the actor's and critic's MLPs: None (eager), "default", "max-autotune-no-cudagraphs"
@@ -398,6 +399,14 @@ TRAIN_RULES = (
 )
 
 
+def _log_writer(logger: str, project: str) -> str | dict:
+    """rsl-rl's ``logger`` entry: tensorboard by name; W&B and Neptune as the writer class with its project (their
+    plain names are deprecated in rsl-rl and read the project from keys this config does not have)."""
+    if logger == "tensorboard":
+        return logger
+    return {"class_name": {"wandb": "WandbLogWriter", "neptune": "NeptuneLogWriter"}[logger], "project_name": project}
+
+
 def train_cfg_to_rsl_rl(train_cfg: LeggedRobotCfgPPO) -> dict:
     """The flat dict rsl-rl's OnPolicyRunner expects."""
     check_values(train_cfg, TRAIN_RULES)
@@ -420,7 +429,8 @@ def train_cfg_to_rsl_rl(train_cfg: LeggedRobotCfgPPO) -> dict:
         "save_interval": runner["save_interval"],
         "experiment_name": runner["experiment_name"],
         "run_name": runner["run_name"],
-        "logger": choice("runner.logger", runner["logger"], LOGGERS),
+        "logger": _log_writer(choice("runner.logger", runner["logger"], LOGGERS),
+                              runner["log_project"] or runner["experiment_name"]),
         "check_for_nan": runner["check_for_nan"],
         "torch_compile_mode": choice("runner.torch_compile_mode", runner["torch_compile_mode"], TORCH_COMPILE_MODES),
         "seed": d["seed"],
