@@ -52,7 +52,7 @@ def frame(task: str, terrain_type: str, level: int, settle_s: float):
         for _ in range(int(round(settle_s / env.dt))):
             env.step(actions)
     v = env_cfg.viewer
-    recorder = VideoRecorder(env.sim, v.width, v.height, v.camera)
+    recorder = VideoRecorder(env.sim, v.width, v.height)
     recorder.capture()
     recorder.close()
     return recorder.frames[0]

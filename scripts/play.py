@@ -68,7 +68,7 @@ def record_headless(env, policy, steps: int, record_video: bool, traces: TraceRe
             from legged_lab.utils.render import VideoRecorder
 
             v = env.cfg.viewer
-            recorder = VideoRecorder(env.sim, v.width, v.height, v.camera)
+            recorder = VideoRecorder(env.sim, v.width, v.height)
         except ConfigError:
             raise
         except Exception as exc:  # no OpenGL context on this machine: play the policy without a video

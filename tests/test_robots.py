@@ -162,7 +162,7 @@ def test_a_heightfield_leaves_the_model_the_robots_extent():
     models = {}
     for task in ("a1_flat", "a1"):
         env_cfg, _ = task_registry.get_cfgs(task)
-        models[task] = build_robot(env_cfg.asset, env_cfg.sim, env_cfg.terrain, env_cfg.viewer.camera_distance).model
+        models[task] = build_robot(env_cfg.asset, env_cfg.sim, env_cfg.terrain, env_cfg.viewer).model
     flat, rough = models["a1_flat"], models["a1"]
     assert 0.5 < flat.stat.extent < 0.7  # the robot's bounding box (0.57 m long, 0.6 m tall legs included)
     assert rough.stat.extent == pytest.approx(flat.stat.extent)
@@ -170,3 +170,14 @@ def test_a_heightfield_leaves_the_model_the_robots_extent():
     assert rough.vis.map.znear * rough.stat.extent < 0.02  # m
     terrain = 2.0 * np.linalg.norm(rough.hfield_size[0, :2])
     assert rough.vis.map.zfar * rough.stat.extent >= terrain
+
+
+def test_the_offscreen_frame_holds_the_configured_video_size():
+    """mujoco.Renderer refuses a video larger than the model's offscreen frame; play.py's and dof_test's videos
+    take viewer.width x viewer.height, so the frame grows with them (and keeps 1280 x 720 for smaller ones)."""
+    env_cfg, _ = task_registry.get_cfgs("anymal_flat")
+    default = build_robot(env_cfg.asset, env_cfg.sim, env_cfg.terrain, env_cfg.viewer).model
+    assert (default.vis.global_.offwidth, default.vis.global_.offheight) == (1280, 720)
+    env_cfg.viewer.width, env_cfg.viewer.height = 1920, 1080
+    large = build_robot(env_cfg.asset, env_cfg.sim, env_cfg.terrain, env_cfg.viewer).model
+    assert (large.vis.global_.offwidth, large.vis.global_.offheight) == (1920, 1080)

@@ -330,8 +330,10 @@ def _urdf_to_spec(urdf: str, source: str) -> mujoco.MjSpec:
 MESH_TYPES = ("plane", "heightfield")
 
 
-def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -> RobotModel:
-    """Build the compiled MuJoCo model of one world: robot, floor, motors, camera, options."""
+def build_robot(asset_cfg, sim_cfg, terrain_cfg, viewer_cfg=None) -> RobotModel:
+    """Build the compiled MuJoCo model of one world: robot, floor, motors, camera, options. ``viewer_cfg``
+    (camera_distance, width, height) places the tracking camera and sizes the offscreen frame for videos."""
+    camera_distance = viewer_cfg.camera_distance if viewer_cfg is not None else 1.0
     policy = choice("asset.unlimited_joints", asset_cfg.unlimited_joints, UNLIMITED_JOINTS)
     collision_meshes = choice("asset.collision_meshes", asset_cfg.collision_meshes, COLLISION_MESHES)
     path = asset_path(asset_cfg)
@@ -386,8 +388,9 @@ def build_robot(asset_cfg, sim_cfg, terrain_cfg, camera_distance: float = 1.0) -
     # hid an A1 from its tracking camera).
     spec.stat.center, spec.stat.extent = _robot_bounds(order)
     spec.visual.map.zfar = max(spec.visual.map.zfar, order.stat.extent / spec.stat.extent)  # the whole terrain
-    spec.visual.global_.offwidth = 1280
-    spec.visual.global_.offheight = 720
+    # The offscreen frame bounds what mujoco.Renderer draws: at least the videos' size.
+    spec.visual.global_.offwidth = max(1280, viewer_cfg.width if viewer_cfg is not None else 0)
+    spec.visual.global_.offheight = max(720, viewer_cfg.height if viewer_cfg is not None else 0)
 
     try:
         model = spec.compile()

@@ -115,7 +115,7 @@ def build_test_sim(env_cfg, device: str, num_worlds: int | None = None, lift: fl
     """
     cfg = copy.deepcopy(env_cfg)
     cfg.asset.fix_base_link = True
-    robot = build_robot(cfg.asset, cfg.sim, cfg.terrain, cfg.viewer.camera_distance)
+    robot = build_robot(cfg.asset, cfg.sim, cfg.terrain, cfg.viewer)
     model = robot.model
     root = 1  # the URDF's root link, the first body after the world
     if model.body_jntnum[root] != 0:
@@ -264,7 +264,7 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
             from legged_lab.utils.render import VideoRecorder
 
             v = env_cfg.viewer
-            recorder = VideoRecorder(sim, v.width, v.height, v.camera)
+            recorder = VideoRecorder(sim, v.width, v.height)
         except Exception as exc:  # no GL here: the numbers and the plot still come
             notes.append(f"no video ({type(exc).__name__}: {exc}); set MUJOCO_GL=egl or osmesa")
 

@@ -12,15 +12,13 @@ from pathlib import Path
 
 import numpy as np
 
-from legged_lab.utils.config import ConfigError
-
 
 def select_gl_backend() -> None:
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 class VideoRecorder:
-    """Renders world 0 of a Simulator from a named camera and writes an mp4."""
+    """Renders world 0 of a Simulator from the camera that follows the robot and writes an mp4."""
 
     def __init__(self, sim, width: int = 640, height: int = 360, camera: str = "track", world: int = 0) -> None:
         import mujoco
@@ -28,7 +26,7 @@ class VideoRecorder:
         self._mujoco = mujoco
         if mujoco.mj_name2id(sim.mj_model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
             cameras = [sim.mj_model.camera(i).name for i in range(sim.mj_model.ncam)]
-            raise ConfigError(f"viewer.camera {camera!r} is not a camera of the model; its cameras: {cameras}")
+            raise ValueError(f"camera {camera!r} is not a camera of the model; its cameras: {cameras}")
         self.sim, self.world, self.camera = sim, world, camera
         self.renderer = mujoco.Renderer(sim.mj_model, height=height, width=width)
         self.frames = []

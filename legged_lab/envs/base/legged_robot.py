@@ -126,7 +126,7 @@ class LeggedRobot(VecEnv):
         self.resampling_interval = max(1, int(round(cfg.commands.resampling_time / self.dt)))
 
         with STARTUP.phase("robot"):  # description -> MjModel, terrain
-            self.robot = build_robot(cfg.asset, cfg.sim, cfg.terrain, cfg.viewer.camera_distance)
+            self.robot = build_robot(cfg.asset, cfg.sim, cfg.terrain, cfg.viewer)
         self.mj_model = self.robot.model
         self.terrain = self.robot.terrain  # a Terrain for mesh_type "heightfield", else None
         self.heightfield = cfg.terrain.mesh_type == "heightfield"

@@ -219,8 +219,7 @@ class LeggedRobotCfg(BaseConfig):
             height_measurements = 0.1  # m
 
     class viewer:
-        camera = "track"  # camera of the videos (play.py, dof_test); "track" follows the robot
-        camera_distance = 1.0  # scales the tracking camera's offset (1.0 suits a 0.5 m tall robot)
+        camera_distance = 1.0  # scales the offset of the camera that follows the robot (1.0 suits a 0.5 m tall robot)
         width = 640  # px, video width
         height = 360  # px, video height
 
