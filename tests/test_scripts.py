@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from legged_lab.algorithms.rsl_rl_compat import TAGS
+from legged_lab.algorithms.rsl_rl_compat import RENAMED_TAGS, TAGS
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "scripts"
@@ -340,3 +340,8 @@ def test_plot_training_plots_and_summarizes_a_run_and_names_a_mistyped_tag(train
     assert result.returncode == 2 and not (tmp_path / "x.png").exists()
     assert result.stderr.strip() == ("error: no run logs the tag 'Episode_Reward/tracking_lin_vell'; "
                                      "did you mean Episode_Reward/tracking_lin_vel?")
+    # The other rsl-rl version's name of a series (docs/ quote 5.5's) plots this version's run.
+    other_fps = next(pair for pair in RENAMED_TAGS if TAGS["fps"] in pair)
+    other_fps = other_fps[other_fps[0] == TAGS["fps"]]
+    out = run_script("plot_training.py", str(trained_run), "-o", str(tmp_path / "y.png"), "--tags", other_fps)
+    assert f"{other_fps} (last)" in out.stdout and "note:" not in out.stdout

@@ -32,20 +32,19 @@ RSL_RL_MAJOR = int(RSL_RL_VERSION.split(".")[0])
 LOGGER_DEFERS_EPISODE_STATS = RSL_RL_MAJOR >= 6
 """rsl-rl's Logger keeps finished episodes on the device until it logs (no host read per env step)."""
 
-TAGS = {
-    "mean_reward": "Train/mean_reward",
-    "fps": "Perf/total_fps",
-    "collection_time": "Perf/collection_time",
-    "learning_time": "Perf/learning_time",
-    "learning_rate": "Loss/learning_rate",
-} if RSL_RL_MAJOR < 6 else {
-    "mean_reward": "Training/mean_reward",
-    "fps": "Performance/steps_per_second",
-    "collection_time": "Performance/collection_time",
-    "learning_time": "Performance/learning_time",
-    "learning_rate": "Optimizer/learning_rate",
+_TAG_NAMES = {  # meaning: (rsl-rl 5.5's tag, rsl-rl 6.1's tag)
+    "mean_reward": ("Train/mean_reward", "Training/mean_reward"),
+    "mean_episode_length": ("Train/mean_episode_length", "Training/mean_episode_length"),
+    "fps": ("Perf/total_fps", "Performance/steps_per_second"),
+    "collection_time": ("Perf/collection_time", "Performance/collection_time"),
+    "learning_time": ("Perf/learning_time", "Performance/learning_time"),
+    "learning_rate": ("Loss/learning_rate", "Optimizer/learning_rate"),
+    "mean_std": ("Policy/mean_std", "Model/mean_policy_std"),
 }
-"""The tensorboard tags rsl-rl's Logger writes, by meaning."""
+TAGS = {meaning: names[RSL_RL_MAJOR >= 6] for meaning, names in _TAG_NAMES.items()}
+"""The tensorboard tags this version's Logger writes, by meaning."""
+RENAMED_TAGS = tuple(_TAG_NAMES.values())
+"""(5.5 tag, 6.1 tag) pairs of the same series: a run logged by either version is read under both names."""
 
 
 def update_result(value: float, surrogate: float, entropy: float, learning_rate: float, mean_std: float):

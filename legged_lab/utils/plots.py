@@ -52,8 +52,11 @@ def plot_traces(traces: dict[str, dict[str, np.ndarray]], dt: float, path: str |
 
 
 def read_scalars(run_dir: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """All scalar series of a run's tensorboard events: {tag: (steps, values)}."""
+    """All scalar series of a run's tensorboard events: {tag: (steps, values)}. A series that rsl-rl 5.5 and 6.1
+    name differently is there under both names, whichever version logged it."""
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    from legged_lab.algorithms.rsl_rl_compat import RENAMED_TAGS
 
     acc = EventAccumulator(str(run_dir), size_guidance={"scalars": 0})
     acc.Reload()
@@ -61,6 +64,9 @@ def read_scalars(run_dir: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]
     for tag in acc.Tags().get("scalars", []):
         events = acc.Scalars(tag)
         out[tag] = (np.array([e.step for e in events]), np.array([e.value for e in events]))
+    for old, new in RENAMED_TAGS:
+        if (old in out) != (new in out):
+            out[new if old in out else old] = out[old if old in out else new]
     return out
 
 
