@@ -237,7 +237,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, default=200, help="timed steps for (1)-(3)")
     p.add_argument("--iterations", type=int, default=5, help="timed PPO iterations for (4)")
     p.add_argument("--device", default=None)
-    p.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE", help="config overrides for every run")
+    p.add_argument("--set", nargs="+", action="extend", default=[], metavar="KEY=VALUE",
+                   help="config overrides for every run (repeatable, or several after one --set)")
     p.add_argument("--stages", nargs="+", default=list(STAGES), choices=STAGES,
                    help="what to measure; 'physics' alone skips the env, policy and training")
     p.add_argument("--profile", action="store_true", help="also split an env step's kernel time (physics vs torch)")

@@ -284,7 +284,8 @@ def test_benchmark_prints_one_table_and_writes_json_and_plot(tmp_path):
     import json
 
     out = run_script("benchmark.py", "--task", "cubebot", "--num_envs", "4", "8", "--steps", "5", "--iterations",
-                     "1", "--device", "cpu", "--set", "sim.iterations=4", "--profile", "--out", str(tmp_path))
+                     "1", "--device", "cpu", "--set", "sim.iterations=4", "--set", "sim.ls_iterations=8", "--profile",
+                     "--out", str(tmp_path))
     table = [line for line in out.stdout.splitlines() if line.startswith(("task ", "cubebot "))]
     assert len(table) == 3 and table[0].split()[:4] == ["task", "envs", "physics/s", "ceiling/s"], out.stdout
     (record,) = tmp_path.glob("*.json")
@@ -294,7 +295,7 @@ def test_benchmark_prints_one_table_and_writes_json_and_plot(tmp_path):
     assert saved["date"] and "benchmark.py" in saved["command"]
     assert [r["num_envs"] for r in saved["results"]] == [4, 8]
     for r in saved["results"]:
-        assert r["overrides"] == ["sim.iterations=4"]
+        assert r["overrides"] == ["sim.iterations=4", "sim.ls_iterations=8"]  # --set repeats as everywhere
         for key in ("physics_steps_per_s", "env_steps_per_s", "rollout_steps_per_s", "train_steps_per_s"):
             assert r[key] > 0.0, key
         assert r["ceiling_env_steps_per_s"] == pytest.approx(r["physics_steps_per_s"] / r["decimation"])
