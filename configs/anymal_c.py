@@ -75,7 +75,7 @@ class AnymalCFlatCfgPPO(LeggedRobotCfgPPO):
 
     class algorithm(LeggedRobotCfgPPO.algorithm):
         entropy_coef = 0.01  # legged_gym's value (the base's too)
-        capture_update = True  # CUDA: each mini-batch step one graph replay, training 17-40 % faster (README)
+        capture_update = True  # CUDA: a mini-batch step is one graph replay: 17-44 % more steps/s (docs/performance.md)
 
 
 register("anymal_flat", LeggedRobot, AnymalCFlatCfg, AnymalCFlatCfgPPO, aliases=("anymal_c_flat",))

@@ -81,7 +81,7 @@ class CubeBotCfg(LeggedRobotCfg):
 
     class sim(LeggedRobotCfg.sim):
         dt = 1.0 / 120.0  # s: 120 Hz physics, as in the write-up
-        iterations = 4  # 4/8 Newton iterations: 17 % faster training, the corner held (docs/results.md)
+        iterations = 4  # 4/8 Newton iterations: 13 % more env steps/s in training, the corner held (docs/results.md)
         ls_iterations = 8  # cut along with iterations: 4/8 (docs/results.md)
         integrator = "euler"  # motion as implicitfast's (tests/test_cubebot.py), 2 % faster, corner held
 
@@ -104,10 +104,10 @@ class CubeBotCfgPPO(LeggedRobotCfgPPO):
     class algorithm(LeggedRobotCfgPPO.algorithm):
         learning_rate = 3.0e-4  # the write-up's PPO
         desired_kl = 0.008  # the write-up's KL threshold
-        num_learning_epochs = 8  # the write-up's; with 4 the cube stays on an edge (docs/results.md)
+        num_learning_epochs = 8  # the write-up's value
         num_mini_batches = 4  # the base's value
         entropy_coef = 0.0  # the write-up's: no entropy bonus
-        capture_update = True  # CUDA: 32 small mini-batch steps are launch-bound: 0.33 -> 0.07 s per update (README)
+        capture_update = True  # CUDA: 32 small mini-batch steps are launch-bound: 0.33 -> 0.07 s (docs/performance.md)
 
 
 register("cubebot", CubeBot, CubeBotCfg, CubeBotCfgPPO)
