@@ -23,7 +23,7 @@ from pathlib import Path
 
 import torch
 
-from legged_lab.utils.config import apply_overrides
+from legged_lab.utils.config import ConfigError, apply_overrides
 from legged_lab.utils.errors import UserError
 
 
@@ -215,6 +215,11 @@ def set_seed(seed: int) -> None:
     import random
 
     import numpy as np
+
+    from legged_lab.utils.validation import SEED
+
+    if not SEED.test(seed):  # one ConfigError, not numpy's ValueError
+        raise ConfigError(f"seed={seed!r} is not allowed: it must be {SEED.text}")
 
     random.seed(seed)
     np.random.seed(seed)

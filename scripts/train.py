@@ -47,7 +47,9 @@ def train(task: str, options: TaskOptions, headless: bool = True, multi_gpu: boo
         load_task_file_of_run(task, options)
     info = distributed.rank_info() if multi_gpu else distributed.RankInfo()
     env_cfg, train_cfg = task_registry.get_cfgs(task, options)  # --seed and --set train.seed=N alike
-    check_values(train_cfg, TRAIN_RULES)  # before the env is built: a bad --max_iterations fails at once
+    # before anything is built or printed: a bad --max_iterations or --num_envs fails at once
+    check_values(train_cfg, TRAIN_RULES)
+    check_values(env_cfg, task_registry.get_task(task).env_class.config_rules)
     options = distributed.configure(options, train_cfg, info)
     watching = not headless and info.is_main
     if watching:  # the viewer's modules load GLFW: imported only when drawn, a quarter second less start-up

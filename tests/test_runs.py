@@ -221,6 +221,32 @@ def test_no_iterations_is_one_line_and_writes_nothing(tmp_path, flag):
     assert not any(tmp_path.iterdir())
 
 
+@pytest.mark.parametrize("args, message", [
+    (("--run_name=../../victim",), "runner.run_name='../../victim' is not a folder name"),
+    (("--experiment_name=../victim",), "runner.experiment_name='../victim' is not a folder name"),
+    (("--experiment_name=",), "runner.experiment_name='' is not a folder name"),
+    (("--seed=-1",), "seed=-1 is not allowed: it must be an integer in [0, 2**32 - 1]"),
+])
+def test_a_run_cannot_be_written_outside_its_own_new_folder(tmp_path, args, message):
+    """A run name or experiment with a path in it reached an existing run and overwrote its checkpoint."""
+    victim = tmp_path / "logs" / "victim"
+    victim.mkdir(parents=True)
+    (victim / "model_0.pt").write_bytes(b"the victim's checkpoint")
+    line = one_error_line(run_script("train.py", "--task=cubebot", "--headless", "--device=cpu", "--num_envs=2",
+                                     "--max_iterations=1", f"--log_root={tmp_path / 'logs'}", *args))
+    assert message in line, line
+    assert sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*")) == [
+        "logs", "logs/victim", "logs/victim/model_0.pt"]
+    assert (victim / "model_0.pt").read_bytes() == b"the victim's checkpoint"
+
+
+def test_a_log_root_that_is_a_file_is_one_line(tmp_path):
+    (tmp_path / "logs").write_text("not a folder")
+    line = one_error_line(run_script("train.py", "--task=cubebot", "--headless", "--device=cpu", "--num_envs=2",
+                                     "--max_iterations=1", f"--log_root={tmp_path / 'logs'}"))
+    assert "is a file, not a folder: pass --log_root a folder" in line, line
+
+
 # ------------------------------------------------------------------------------------------------
 # registry
 @pytest.fixture

@@ -26,12 +26,26 @@ class RunError(UserError, LookupError):
     """A run or checkpoint that cannot be found or loaded, or a run of another task."""
 
 
+def _check_folder_name(field: str, name: str, flag: str) -> None:
+    """``name`` is one folder below its parent: a path in it could reach, and overwrite, another run."""
+    text = str(name)
+    if not text or text in (".", "..") or "/" in text or "\\" in text or os.sep in text:
+        raise RunError(f"{field}={text!r} is not a folder name (one name, no '/', not '.' or '..'): "
+                       f"pass {flag} a plain name")
+
+
 def experiment_dir(train_cfg, log_root: str | os.PathLike | None = None) -> Path:
-    return Path(log_root or DEFAULT_LOG_ROOT) / train_cfg.runner.experiment_name
+    root = Path(log_root or DEFAULT_LOG_ROOT)
+    if root.exists() and not root.is_dir():
+        raise RunError(f"the log root {root} is a file, not a folder: pass --log_root a folder")
+    _check_folder_name("runner.experiment_name", train_cfg.runner.experiment_name, "--experiment_name")
+    return root / train_cfg.runner.experiment_name
 
 
 def new_run_dir(root: Path, run_name: str = "") -> Path:
     """``<root>/<date>_<time>_<run_name>``, with ``__N`` appended if that folder exists (not created here)."""
+    if run_name:
+        _check_folder_name("runner.run_name", run_name, "--run_name")
     stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
     run_dir = root / (f"{stamp}_{run_name}" if run_name else stamp)
     suffix = 1

@@ -43,6 +43,7 @@ def _is_vector(value: Any, size: int) -> bool:
 POSITIVE_INT = Allowed("an integer >= 1", lambda v: _is_int(v) and v >= 1)
 NON_NEGATIVE_INT = Allowed("an integer >= 0", lambda v: _is_int(v) and v >= 0)
 POSITIVE = Allowed("a number > 0", lambda v: _is_number(v) and v > 0)
+SEED = Allowed("an integer in [0, 2**32 - 1]", lambda v: _is_int(v) and 0 <= v < 2**32)  # numpy's range
 NON_NEGATIVE = Allowed("a number >= 0", lambda v: _is_number(v) and v >= 0)
 FRACTION = Allowed("a number in [0, 1]", lambda v: _is_number(v) and 0 <= v <= 1)
 SHARE = Allowed("a number in (0, 1]", lambda v: _is_number(v) and 0 < v <= 1)

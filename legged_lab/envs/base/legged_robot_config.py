@@ -16,6 +16,7 @@ from legged_lab.utils.validation import (
     POSITIVE_INTS,
     QUATERNION,
     RANGE,
+    SEED,
     SHARE,
     SOLREF,
     VECTOR3,
@@ -379,6 +380,7 @@ ENV_RULES = (
 )
 
 TRAIN_RULES = (
+    ("seed", SEED),
     ("runner.num_steps_per_env", POSITIVE_INT),
     ("runner.max_iterations", POSITIVE_INT),
     ("runner.save_interval", POSITIVE_INT),
