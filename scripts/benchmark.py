@@ -33,12 +33,14 @@ import torch
 import warp as wp
 
 from legged_lab import task_registry
+from legged_lab.envs.base.legged_robot_config import train_cfg_to_rsl_rl
 from legged_lab.runs.runner import make_runner
 from legged_lab.task_registry import TaskOptions
-from legged_lab.utils.cli import run_or_exit
+from legged_lab.utils.cli import ArgumentParser, positive_int, run_or_exit
 from legged_lab.utils.cuda_graph import CapturedStage
 from legged_lab.utils.hardware import card_name, package_versions
 from legged_lab.utils.plots import pyplot
+from legged_lab.utils.validation import check_device, check_values
 
 DEFAULT_OUT = Path("logs") / "benchmarks"  # under the working directory, beside the training runs
 STAGES = ("physics", "env", "rollout", "train")
@@ -231,11 +233,11 @@ def plot_results(results: list[dict], path: Path, card: str) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--task", nargs="+", default=["anymal_flat"])
-    p.add_argument("--num_envs", nargs="+", type=int, default=[1024, 4096, 16384])
-    p.add_argument("--steps", type=int, default=200, help="timed steps for (1)-(3)")
-    p.add_argument("--iterations", type=int, default=5, help="timed PPO iterations for (4)")
+    p.add_argument("--num_envs", nargs="+", type=positive_int, default=[1024, 4096, 16384])
+    p.add_argument("--steps", type=positive_int, default=200, help="timed steps for (1)-(3)")
+    p.add_argument("--iterations", type=positive_int, default=5, help="timed PPO iterations for (4)")
     p.add_argument("--device", default=None)
     p.add_argument("--set", nargs="+", action="extend", default=[], metavar="KEY=VALUE",
                    help="config overrides for every run (repeatable, or several after one --set)")
@@ -249,6 +251,11 @@ def build_parser() -> argparse.ArgumentParser:
 def run(args) -> None:
     stages = tuple(s for s in STAGES if s in args.stages)
     device = args.device or task_registry.default_device()
+    check_device(device)
+    for task in args.task:  # every task and --set key before the first measurement, which can take minutes
+        env_cfg, train_cfg = task_registry.get_cfgs(task, TaskOptions(device=device, overrides=args.set))
+        check_values(env_cfg, task_registry.get_task(task).env_class.config_rules)
+        train_cfg_to_rsl_rl(train_cfg)
     card = card_name(device)
     runs = [(task, n) for task in args.task for n in args.num_envs]
     results = []

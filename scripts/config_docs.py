@@ -10,17 +10,16 @@ config file of your own adds a section for each task it registers.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 from legged_lab import task_registry
-from legged_lab.utils.cli import fail, run_or_exit
+from legged_lab.utils.cli import ArgumentParser, fail, run_or_exit
 from legged_lab.utils.config_docs import DOC_PATH, check, generate
 
 
 def main(argv=None) -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--check", action="store_true", help="exit 1 if the page differs from the generated text")
     p.add_argument("-o", "--output", type=Path,
                    help="the page to write or check (default: docs/configuration.md of this checkout)")

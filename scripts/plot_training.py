@@ -6,14 +6,13 @@
 
 from __future__ import annotations
 
-import argparse
 import difflib
 from pathlib import Path
 
 import numpy as np
 
 from legged_lab.algorithms.rsl_rl_compat import TAGS
-from legged_lab.utils.cli import fail
+from legged_lab.utils.cli import ArgumentParser, fail
 from legged_lab.utils.plots import plot_training, read_scalars
 
 DEFAULT_TAGS = [TAGS["mean_reward"], "Episode_Reward/tracking_lin_vel", TAGS["fps"]]
@@ -37,7 +36,7 @@ def summarize_run(run_dir: Path, scalars: dict, tags: list[str]) -> dict:
 
 
 def main(argv=None) -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("runs", nargs="+", help="run folders, optionally as label=folder")
     p.add_argument("--tags", nargs="+", default=DEFAULT_TAGS)
     p.add_argument("-o", "--output", help="PNG path (default: <first run>/plots/training.png)")

@@ -30,7 +30,7 @@ from legged_lab.actuators.log import ActuatorLog
 from legged_lab.actuators.recording import ActuatorRecorder
 from legged_lab.runs.trained import load_trained
 from legged_lab.task_registry import TaskOptions
-from legged_lab.utils.cli import build_parser, fail, parse_args, run_or_exit
+from legged_lab.utils.cli import build_parser, fail, non_negative_float, parse_args, positive_float, run_or_exit
 from legged_lab.utils.progress import Progress
 
 
@@ -101,16 +101,17 @@ def record(args) -> None:
 def main(argv=None) -> None:
     p = build_parser(__doc__.splitlines()[0])
     p.add_argument("--out", required=True, help="log file to write: .npz or .csv")
-    p.add_argument("--seconds", type=float, default=20.0, help="simulated seconds to record")
-    p.add_argument("--amplitude", type=float, default=1.0, help="excitation amplitude, action units (x action_scale)")
+    p.add_argument("--seconds", type=positive_float, default=20.0, help="simulated seconds to record")
+    p.add_argument("--amplitude", type=non_negative_float, default=1.0,
+                   help="excitation amplitude, action units (x action_scale)")
     p.add_argument("--actuator", default="motor_model", help="the actuator to record (default: the motor model)")
     p.add_argument("--compare", help="a log to compare this recording's joint positions and torques with")
     p.set_defaults(num_envs=32)
     args = parse_args(p, argv)
     if args.actuator not in ACTUATORS:
         fail(f"--actuator {args.actuator!r} is not an actuator; known: {', '.join(sorted(ACTUATORS))}")
-    if Path(args.out).suffix not in (".npz", ".csv") or args.seconds <= 0 or args.amplitude < 0:
-        fail("--out must be a .npz or .csv file, --seconds positive, --amplitude non-negative")
+    if Path(args.out).suffix not in (".npz", ".csv"):
+        fail(f"--out {args.out}: write a .npz or .csv file")
     run_or_exit(lambda: record(args))
 
 

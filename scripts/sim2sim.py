@@ -18,15 +18,17 @@ from legged_lab.deploy.bundle import export_bundle, load_bundle
 from legged_lab.deploy.mujoco_robot import Perturbation
 from legged_lab.runs.trained import load_trained
 from legged_lab.task_registry import TaskOptions
-from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
-from legged_lab.utils.errors import UserError
+from legged_lab.utils.cli import (
+    build_parser,
+    finite_float,
+    non_negative_float,
+    parse_args,
+    positive_float,
+    run_or_exit,
+)
 
 
 def run(args) -> None:
-    if args.segment_s <= 0:
-        raise UserError(f"--segment_s {args.segment_s} must be positive")
-    if args.friction <= 0 or args.latency < 0 or args.push_interval < 0 or args.push_velocity < 0:
-        raise UserError("--friction must be positive; --latency, --push_interval and --push_velocity non-negative")
     duration = {}
 
     def prepare(env_cfg):
@@ -53,12 +55,16 @@ def run(args) -> None:
 
 def main(argv=None) -> None:
     parser = build_parser("Run a trained policy in plain MuJoCo next to MuJoCo Warp.")
-    parser.add_argument("--segment_s", type=float, default=2.5, help="seconds per scripted command (default 2.5)")
-    parser.add_argument("--friction", type=float, default=1.0, help="plain MuJoCo: multiply every friction by this")
-    parser.add_argument("--added_mass", type=float, default=0.0, help="plain MuJoCo: kg added to the base")
-    parser.add_argument("--latency", type=float, default=0.0, help="plain MuJoCo: s from policy output to targets")
-    parser.add_argument("--push_interval", type=float, default=0.0, help="plain MuJoCo: s between pushes (0: none)")
-    parser.add_argument("--push_velocity", type=float, default=0.0,
+    parser.add_argument("--segment_s", type=positive_float, default=2.5,
+                        help="seconds per scripted command (default 2.5)")
+    parser.add_argument("--friction", type=positive_float, default=1.0,
+                        help="plain MuJoCo: multiply every friction by this")
+    parser.add_argument("--added_mass", type=finite_float, default=0.0, help="plain MuJoCo: kg added to the base")
+    parser.add_argument("--latency", type=non_negative_float, default=0.0,
+                        help="plain MuJoCo: s from policy output to targets")
+    parser.add_argument("--push_interval", type=non_negative_float, default=0.0,
+                        help="plain MuJoCo: s between pushes (0: none)")
+    parser.add_argument("--push_velocity", type=non_negative_float, default=0.0,
                         help="plain MuJoCo: a push sets the base's x, y velocity to U(-this, this) m/s")
     parser.add_argument("--tag", default="", help="suffix of the output files (e.g. low_friction)")
     args = parse_args(parser, argv)

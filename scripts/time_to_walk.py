@@ -27,7 +27,7 @@ from pathlib import Path
 
 from legged_lab.runs.time_to_walk import first_crossings, plot
 from legged_lab.task_registry import default_device
-from legged_lab.utils.cli import fail, run_or_exit
+from legged_lab.utils.cli import ArgumentParser, non_negative_int, positive_int, run_or_exit, share
 from legged_lab.utils.hardware import card_name, package_versions
 from legged_lab.utils.startup import parse_phases
 
@@ -68,22 +68,20 @@ def run_seed(task: str, seed: int, extra: list[str], log_root: Path, thresholds:
 
 
 def main(argv=None) -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+    p = ArgumentParser(description=__doc__.splitlines()[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
                                 epilog=__doc__.split("\n\n", 2)[2])
     p.add_argument("--task", default="anymal_flat")
-    p.add_argument("--seeds", nargs="+", type=int, default=[1, 2, 3, 4, 5])
-    p.add_argument("--thresholds", nargs="+", type=float, default=[0.7, 0.8],
+    p.add_argument("--seeds", nargs="+", type=non_negative_int, default=[1, 2, 3, 4, 5])
+    p.add_argument("--thresholds", nargs="+", type=share, default=[0.7, 0.8],
                    help="fractions of the tracking term's scale")
     p.add_argument("--device", default=None, help="passed to train.py")
-    p.add_argument("--max_iterations", type=int, default=None, help="passed to train.py (default: the task's)")
+    p.add_argument("--max_iterations", type=positive_int, default=None, help="passed to train.py (default: the task's)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="passed to train.py")
     p.add_argument("--log_root", type=Path, default=Path("logs"), help="where the runs go")
     p.add_argument("--out", type=Path, default=None,
                    help="JSON of the results (default: logs/benchmarks/time_to_walk_<task>.json)")
     args = p.parse_args(argv)
-    if any(not 0 < t <= 1 for t in args.thresholds):
-        fail("--thresholds are fractions of the term's scale, in (0, 1]")
     extra = (["--device", args.device] if args.device else []) + (
         ["--max_iterations", str(args.max_iterations)] if args.max_iterations is not None else [])
     for item in args.set:

@@ -21,30 +21,38 @@ import torch
 from legged_lab.actuators.figures import plot_fit
 from legged_lab.actuators.fitting import fit_lstm, fit_mlp, save_network
 from legged_lab.actuators.log import ActuatorLog
-from legged_lab.utils.cli import fail, run_or_exit
+from legged_lab.utils.cli import (
+    ArgumentParser,
+    fail,
+    non_negative_int,
+    open_share,
+    positive_float,
+    positive_int,
+    run_or_exit,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--log", required=True, help="actuator log, .npz or .csv (scripts/record_actuator_log.py)")
     p.add_argument("--kind", choices=("mlp", "lstm"), default="mlp", help="network kind (the actuator's name)")
     p.add_argument("--out", required=True, help="TorchScript file to write (.pt)")
-    p.add_argument("--history", type=int, default=3, help="mlp: physics steps of error and velocity it reads")
-    p.add_argument("--hidden", type=int, nargs="+", help="hidden units: mlp 32 32 32 (per layer), lstm 8 (state size)")
-    p.add_argument("--layers", type=int, default=2, help="lstm: stacked LSTM layers")
-    p.add_argument("--epochs", type=int, default=30, help="passes over the training rows")
-    p.add_argument("--batch_size", type=int, help="samples (mlp, default 1024) or windows (lstm, default 64) per step")
-    p.add_argument("--learning_rate", type=float, default=3e-3, help="Adam's initial learning rate")
-    p.add_argument("--validation_share", type=float, default=0.2, help="share of the log's last rows held out")
-    p.add_argument("--seed", type=int, default=0, help="seed of the initial weights and the batch order")
+    p.add_argument("--history", type=positive_int, default=3, help="mlp: physics steps of error and velocity it reads")
+    p.add_argument("--hidden", type=positive_int, nargs="+",
+                   help="hidden units: mlp 32 32 32 (per layer), lstm 8 (state size)")
+    p.add_argument("--layers", type=positive_int, default=2, help="lstm: stacked LSTM layers")
+    p.add_argument("--epochs", type=positive_int, default=30, help="passes over the training rows")
+    p.add_argument("--batch_size", type=positive_int,
+                   help="samples (mlp, default 1024) or windows (lstm, default 64) per step")
+    p.add_argument("--learning_rate", type=positive_float, default=3e-3, help="Adam's initial learning rate")
+    p.add_argument("--validation_share", type=open_share, default=0.2, help="share of the log's last rows held out")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the initial weights and the batch order")
     p.add_argument("--plot", help="PNG of predicted vs measured torque (default: --out with .png)")
     return p
 
 
 def main(argv=None) -> None:
     args = build_parser().parse_args(argv)
-    if args.history < 1 or args.epochs < 1 or args.layers < 1 or not 0.0 < args.validation_share < 1.0:
-        fail("--history, --epochs and --layers must be at least 1, --validation_share between 0 and 1")
     out = Path(args.out)
     if out.suffix != ".pt":
         fail(f"--out {out}: write a .pt file (TorchScript)")

@@ -408,22 +408,28 @@ def test_the_env_refuses_a_missing_cuda_device_too(monkeypatch, no_robot):
 
 # ------------------------------------------------------------------------------------------------
 # the scripts: one line, exit 2, nothing written
-SCRIPT_MISTAKES = {
-    "device cuda": ["--device", "cuda"],
-    "num_envs 0": ["--device", "cpu", "--num_envs", "0"],
-    "num_envs -5": ["--device", "cpu", "--num_envs", "-5"],
-    "init_state.pos of 2": ["--device", "cpu", "--set", "init_state.pos=[0,0]"],
+ENV_FLAGS = ("--task=anymal_flat", "--headless", "--log_root={log_root}")
+SCRIPT_MISTAKES = {  # mistake: (script, its flags; {log_root} is the folder that must stay empty)
+    "device cuda": ("train.py", [*ENV_FLAGS, "--device", "cuda"]),
+    "num_envs 0": ("train.py", [*ENV_FLAGS, "--device", "cpu", "--num_envs", "0"]),
+    "num_envs -5": ("train.py", [*ENV_FLAGS, "--device", "cpu", "--num_envs", "-5"]),
+    "init_state.pos of 2": ("train.py", [*ENV_FLAGS, "--device", "cpu", "--set", "init_state.pos=[0,0]"]),
+    "unknown flag": ("train.py", [*ENV_FLAGS, "--device", "cpu", "--num_env", "2"]),
+    "play --steps -3": ("play.py", [*ENV_FLAGS, "--device", "cpu", "--steps", "-3"]),
+    "sim2sim --segment_s nan": ("sim2sim.py", [*ENV_FLAGS, "--device", "cpu", "--segment_s", "nan"]),
+    "actuator net --learning_rate -1": ("train_actuator_net.py", ["--log", "{log_root}/log.npz", "--out",
+                                                                  "{log_root}/net.pt", "--learning_rate", "-1"]),
+    "time_to_walk --thresholds inf": ("time_to_walk.py", ["--log_root", "{log_root}", "--thresholds", "inf"]),
 }
 
 
 @pytest.fixture(scope="module")
 def script_mistakes(tmp_path_factory):
-    """train.py run with each mistake, side by side: {mistake: (completed process, log root)}."""
+    """Each script run with its mistake, side by side: {mistake: (completed process, log root)}."""
     runs = {}
-    for mistake, argv in SCRIPT_MISTAKES.items():
+    for mistake, (script, argv) in SCRIPT_MISTAKES.items():
         log_root = tmp_path_factory.mktemp("logs")
-        cmd = [sys.executable, str(ROOT / "scripts" / "train.py"), "--task=anymal_flat", "--headless",
-               f"--log_root={log_root}", *argv]
+        cmd = [sys.executable, str(ROOT / "scripts" / script), *(a.format(log_root=log_root) for a in argv)]
         runs[mistake] = (subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True),
                          log_root)
     return {k: (p, *p.communicate(timeout=300), root) for k, (p, root) in runs.items()}

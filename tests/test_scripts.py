@@ -321,7 +321,7 @@ def test_cubebot_study_mistyped_key_is_one_line_before_any_training(tmp_path):
 def test_benchmark_bad_input_is_one_line_and_writes_nothing(tmp_path):
     for args, message in ((["--task", "cubebot", "--set", "sim.integrator=rk4"], "unknown sim.integrator 'rk4'"),
                           (["--task", "cubebot", "--set", "rewards.scales.corner_heigt=1"], "did you mean"),
-                          (["--task", "cubbot"], "unknown task 'cubbot'")):
+                          (["--task", "cubebot", "cubbot"], "unknown task 'cubbot'")):  # before cubebot's run
         result = run_script("benchmark.py", *args, "--num_envs", "4", "--steps", "2", "--device", "cpu",
                             "--out", str(tmp_path), check=False)
         assert result.returncode == 2 and message in result.stderr, result.stderr

@@ -1,17 +1,55 @@
-"""Command-line flags shared by the scripts (legged_gym's names) and the one-line error exit."""
+"""Command-line flags shared by the scripts (legged_gym's names), checked value types, and the one-line
+error exit."""
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Callable
+from typing import NoReturn
 
 from legged_lab.utils.errors import UserError
 from legged_lab.utils.validation import check_device
 
 
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse whose mistakes (an unknown flag, a missing or ill-typed value) are one line and exit 2. A flag
+    must be spelled out: argparse's prefix matching took ``--num_env 2`` for ``--num_envs``."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, allow_abbrev=False, **kwargs)
+
+    def error(self, message: str) -> NoReturn:
+        fail(f"{message} (see {self.prog} --help)")
+
+
+def _checked(kind: type, test: Callable, text: str) -> Callable[[str], int | float]:
+    """An argparse ``type`` that parses ``kind`` and refuses a value ``test`` rejects, NaN and inf included."""
+    def parse(value: str):
+        try:
+            number = kind(value)
+        except ValueError:
+            number = None
+        if number is None or not math.isfinite(number) or not test(number):
+            raise argparse.ArgumentTypeError(f"{value!r} is not {text}")
+        return number
+
+    parse.__name__ = text
+    return parse
+
+
+positive_int = _checked(int, lambda v: v >= 1, "an integer >= 1")
+non_negative_int = _checked(int, lambda v: v >= 0, "an integer >= 0")
+positive_float = _checked(float, lambda v: v > 0, "a number > 0")
+non_negative_float = _checked(float, lambda v: v >= 0, "a number >= 0")
+finite_float = _checked(float, lambda v: True, "a finite number")
+open_share = _checked(float, lambda v: 0 < v < 1, "a number in (0, 1)")
+share = _checked(float, lambda v: 0 < v <= 1, "a number in (0, 1]")
+
+
 def build_parser(description: str, default_task: str = "anymal_flat") -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=description)
+    p = ArgumentParser(description=description)
     p.add_argument("--task", default=default_task, help="registered task name (see --list_tasks)")
     p.add_argument("--list_tasks", action="store_true", help="print the registered tasks and exit")
     p.add_argument("--config_file", action="append", default=[],
