@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from legged_lab.algorithms.rsl_rl_compat import TAGS
-from legged_lab.utils.cli import ArgumentParser, fail
+from legged_lab.utils.cli import FIGURE_SUFFIXES, ArgumentParser, fail, output_file
 from legged_lab.utils.plots import plot_training, read_scalars
 
 DEFAULT_TAGS = [TAGS["mean_reward"], "Episode_Reward/tracking_lin_vel", TAGS["fps"]]
@@ -39,7 +39,8 @@ def main(argv=None) -> None:
     p = ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("runs", nargs="+", help="run folders, optionally as label=folder")
     p.add_argument("--tags", nargs="+", default=DEFAULT_TAGS)
-    p.add_argument("-o", "--output", help="PNG path (default: <first run>/plots/training.png)")
+    p.add_argument("-o", "--output", type=output_file(*FIGURE_SUFFIXES),
+                   help="PNG (PDF, SVG) path (default: <first run>/plots/training.png)")
     args = p.parse_args(argv)
     runs = {}
     for item in args.runs:
@@ -49,6 +50,9 @@ def main(argv=None) -> None:
             fail(f"run folder not found: {folder}")
         runs[label or folder.name] = folder
     scalars = {label: read_scalars(folder) for label, folder in runs.items()}  # event files read once
+    for label, folder in runs.items():
+        if not scalars[label]:
+            fail(f"{folder} holds no training curves (tensorboard events): pass a run folder, logs/<experiment>/<run>")
     known = set().union(*scalars.values())
     for tag in args.tags:
         if tag not in known:

@@ -7,6 +7,7 @@ import argparse
 import math
 import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import NoReturn
 
 from legged_lab.utils.errors import UserError
@@ -46,6 +47,31 @@ non_negative_float = _checked(float, lambda v: v >= 0, "a number >= 0")
 finite_float = _checked(float, lambda v: True, "a finite number")
 open_share = _checked(float, lambda v: 0 < v < 1, "a number in (0, 1)")
 share = _checked(float, lambda v: 0 < v <= 1, "a number in (0, 1]")
+
+
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+def output_file(*suffixes: str) -> Callable[[str], Path]:
+    """An argparse ``type`` for a file to write: one of ``suffixes``, and not an existing folder."""
+    def parse(value: str) -> Path:
+        path = Path(value)
+        if path.is_dir():
+            raise argparse.ArgumentTypeError(f"{value} is a folder: name a {' or '.join(suffixes)} file")
+        if path.suffix.lower() not in suffixes:
+            raise argparse.ArgumentTypeError(f"{value}: name a {' or '.join(suffixes)} file")
+        return path
+
+    parse.__name__ = "output file"
+    return parse
+
+
+def output_folder(value: str) -> Path:
+    """An argparse ``type`` for a folder to write into: not an existing file."""
+    path = Path(value)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{value} is a file: name a folder")
+    return path
 
 
 def build_parser(description: str, default_task: str = "anymal_flat") -> argparse.ArgumentParser:
