@@ -25,11 +25,14 @@ import sys
 import time
 from pathlib import Path
 
+from legged_lab import task_registry
 from legged_lab.runs.time_to_walk import first_crossings, plot
-from legged_lab.task_registry import default_device
-from legged_lab.utils.cli import ArgumentParser, non_negative_int, positive_int, run_or_exit, share
+from legged_lab.task_registry import TaskOptions, default_device
+from legged_lab.utils.cli import ArgumentParser, fail, non_negative_int, positive_int, run_or_exit, share
+from legged_lab.utils.config import ConfigError
 from legged_lab.utils.hardware import card_name, package_versions
 from legged_lab.utils.startup import parse_phases
+from legged_lab.utils.validation import check_device
 
 TRAIN = Path(__file__).resolve().with_name("train.py")
 SETUP_LINE = re.compile(r"logging to (?P<dir>.+?)\s+\(set-up took (?P<s>[0-9.]+) s"
@@ -37,6 +40,15 @@ SETUP_LINE = re.compile(r"logging to (?P<dir>.+?)\s+\(set-up took (?P<s>[0-9.]+)
 # train.py's breakdowns (legged_lab.utils.startup): of the set-up, and of the first iteration's one-off work
 PHASE_LINES = {"setup_phases": re.compile(r"^set-up: (?P<phases>.*)$"),
                "first_iteration_one_offs": re.compile(r"^first iteration's one-off work: (?P<phases>.*?)( \(.*)?$")}
+
+
+def check_task(task: str, overrides: list[str]) -> None:
+    """Before the first training: the task exists, the overrides apply, and it is rewarded for velocity tracking
+    (the measure needs the term's curve; CubeBot is judged by its corner height in evaluation instead)."""
+    env_cfg, _ = task_registry.get_cfgs(task, TaskOptions(overrides=tuple(overrides)))
+    if not getattr(env_cfg.rewards.scales, "tracking_lin_vel", 0):
+        raise ConfigError(f"task {task} has no tracking_lin_vel reward: time_to_walk measures velocity-tracking "
+                          "tasks (judge cubebot with scripts/evaluate.py)")
 
 
 def run_seed(task: str, seed: int, extra: list[str], log_root: Path, thresholds: list[float]) -> dict:
@@ -58,6 +70,9 @@ def run_seed(task: str, seed: int, extra: list[str], log_root: Path, thresholds:
                   flush=True)
     code = process.wait()
     total = time.time() - start
+    if code == 2:  # a mistake train.py named in one line: that line, as this script's own
+        errors = [line.strip() for line in tail if line.startswith("error: ")]
+        fail(f"seed {seed}: {errors[-1].removeprefix('error: ') if errors else 'train.py exited with 2'}")
     if code != 0 or run_dir is None:
         sys.stdout.write("".join(tail))
         raise SystemExit(f"error: seed {seed}: train.py exited with {code}")
@@ -82,15 +97,23 @@ def main(argv=None) -> None:
     p.add_argument("--out", type=Path, default=None,
                    help="JSON of the results (default: logs/benchmarks/time_to_walk_<task>.json)")
     args = p.parse_args(argv)
+    run_or_exit(lambda: check_task(args.task, args.set))
+    if args.device is not None:
+        run_or_exit(lambda: check_device(args.device))
     extra = (["--device", args.device] if args.device else []) + (
         ["--max_iterations", str(args.max_iterations)] if args.max_iterations is not None else [])
     for item in args.set:
         extra += ["--set", item]
 
+    out = args.out or args.log_root / "benchmarks" / f"time_to_walk_{args.task}.json"
+    device_name = card_name(args.device or default_device())
     results = []
     for seed in args.seeds:
         print(f"seed {seed}: python scripts/train.py --task={args.task} --headless --seed {seed}", flush=True)
         results.append(run_seed(args.task, seed, extra, args.log_root, args.thresholds))
+        out.parent.mkdir(parents=True, exist_ok=True)  # after each seed: a later seed's failure keeps them
+        out.write_text(json.dumps({"task": args.task, "card": device_name, "versions": package_versions(),
+                                   "thresholds": args.thresholds, "seeds": results}, indent=2))
 
     header = f"{'seed':>4} {'imports s':>9} {'set-up s':>9} {'total s':>8} {'final':>6}" + "".join(
         f" {'to ' + format(t, 'g') + ' s':>9} {'steps':>11}" for t in args.thresholds)
@@ -102,11 +125,6 @@ def main(argv=None) -> None:
             hit = r[f"{t:g}"]
             row += f" {hit['wall_s']:>9.1f} {hit['env_steps']:>11,}" if hit else f" {'never':>9} {'':>11}"
         print(row)
-    out = args.out or args.log_root / "benchmarks" / f"time_to_walk_{args.task}.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    device_name = card_name(args.device or default_device())
-    out.write_text(json.dumps({"task": args.task, "card": device_name, "versions": package_versions(),
-                               "thresholds": args.thresholds, "seeds": results}, indent=2))
     plot(results, args.thresholds, f"{args.task} with its defaults, {device_name}", out.with_suffix(".png"))
     print(f"wrote {out} and {out.with_suffix('.png')}")
 
