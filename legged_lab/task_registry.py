@@ -130,10 +130,21 @@ def load_config_file(path: str | os.PathLike) -> None:
     except UserError as exc:
         raise TaskError(f"config file {path}: {exc}") from exc
     except Exception as exc:
-        raise TaskError(f"config file {path} failed to import: {type(exc).__name__}: {exc}") from exc
+        raise TaskError(f"config file {path} failed to import{_line_in(path, exc)}: {type(exc).__name__}: {exc}"
+                        ) from exc
     finally:
         _loading_file = outer
     _LOADED_FILES.add(path)
+
+
+def _line_in(path: Path, exc: BaseException) -> str:
+    """", line N": the user's line that raised (a syntax error's own, else the last frame in the file)."""
+    import traceback
+
+    if isinstance(exc, SyntaxError) and exc.lineno:
+        return f", line {exc.lineno}"
+    lines = [frame.lineno for frame in traceback.extract_tb(exc.__traceback__) if Path(frame.filename) == path]
+    return f", line {lines[-1]}" if lines else ""
 
 
 def is_registered(name: str) -> bool:

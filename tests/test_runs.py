@@ -259,6 +259,19 @@ def restore_registry():
     task_registry._ALIASES.update(aliases)
 
 
+@pytest.mark.parametrize("source, where", [
+    ("import math\n\nSTIFFNESS = math.pi * undefined_gain\n", "line 3: NameError: name 'undefined_gain'"),
+    ("def gains():\n    return 1 / 0\n\n\nKP = gains()\n", "line 2: ZeroDivisionError"),
+    ("class Cfg:\n    kp = (1, 2\n", "line 2: SyntaxError"),
+])
+def test_a_config_file_that_fails_names_its_line(restore_registry, tmp_path, source, where):
+    path = tmp_path / "my_robot.py"
+    path.write_text(source)
+    with pytest.raises(TaskError) as info:
+        task_registry.load_config_file(path)
+    assert f"config file {path} failed to import, {where}" in str(info.value)
+
+
 def test_registering_a_name_twice_needs_override(restore_registry):
     spec = task_registry.get_task("anymal_flat")
     with pytest.raises(TaskError, match=r"'anymal_flat' is already registered.*override=True"):
