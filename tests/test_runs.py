@@ -171,6 +171,15 @@ def test_a_truncated_checkpoint_is_corrupt_for_play_and_resume(walk_run, tmp_pat
     assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before  # no new run folder
 
 
+def test_a_broken_run_config_is_one_line_for_evaluation(walk_run, tmp_path):
+    run = copy_run(walk_run, tmp_path)
+    (run / "train_cfg.json").write_text('{"task": "anymal_flat",')  # cut off mid-write
+    line = one_error_line(run_script("evaluate.py", "--task=anymal_flat", "--device=cpu", "--num_envs=2",
+                                     "--episodes=2", f"--log_root={tmp_path}"))
+    assert f"{run / 'train_cfg.json'} is not the config a run writes (JSONDecodeError" in line, line
+    assert not list(run.glob("evaluation_*"))
+
+
 def test_resume_keeps_the_run_name_records_the_parent_and_continues_counting(walk_run, tmp_path):
     run = copy_run(walk_run, tmp_path)
     result = run_script("train.py", "--task=anymal_flat", *FAST, "--max_iterations=2", "--resume",

@@ -49,7 +49,11 @@ def load_trained(task: str, options: TaskOptions, prepare_env_cfg: Callable | No
     saved = path.parent / "train_cfg.json"
     name = task_registry.resolve_name(task)
     if saved.is_file():
-        trained_for = json.loads(saved.read_text()).get("task")
+        try:
+            trained_for = json.loads(saved.read_text()).get("task")
+        except (ValueError, AttributeError) as exc:
+            raise RunError(f"{saved} is not the config a run writes ({type(exc).__name__}: {exc}): restore it, "
+                           "or delete it to load the checkpoint without the task check") from exc
         if trained_for and trained_for != name:
             raise RunError(f"run {path.parent} was trained for task '{trained_for}', not '{name}'; "
                            f"pass --task={trained_for}")
