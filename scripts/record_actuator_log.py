@@ -112,6 +112,8 @@ def main(argv=None) -> None:
         fail(f"--actuator {args.actuator!r} is not an actuator; known: {', '.join(sorted(ACTUATORS))}")
     if Path(args.out).suffix not in (".npz", ".csv"):
         fail(f"--out {args.out}: write a .npz or .csv file")
+    if args.compare and not Path(args.compare).is_file():  # before the recording, not after it
+        fail(f"--compare {args.compare} not found: pass a log that scripts/record_actuator_log.py wrote")
     run_or_exit(lambda: record(args))
 
 

@@ -30,6 +30,7 @@ from legged_lab.deploy.mujoco_robot import MujocoRobot, OnnxPolicy, Perturbation
 from legged_lab.deploy.scene import write_scene
 from legged_lab.runs.runner import make_runner
 from legged_lab.task_registry import TaskOptions
+from legged_lab.utils.errors import UserError
 
 ROOT = Path(__file__).resolve().parents[1]
 OPTIONS = TaskOptions(device="cpu", seed=1)
@@ -224,6 +225,9 @@ def test_perturbations_change_the_plain_mujoco_world(tmp_path):
     assert robot.target == pytest.approx(robot.default_pos + 0.5 * 0.5)
     robot.step(actions)  # two control steps: a push at 0.04 s sets the base's xy velocity
     assert np.abs(robot.data.qvel[:2]).max() > 0.0 and "latency" in p.describe()
+    base = nominal.model.body_mass[1]
+    with pytest.raises(UserError, match=r"--added_mass -\S+ kg leaves the base no mass"):  # not NaN metrics
+        MujocoRobot(bundle, Perturbation(added_mass=-base))
 
 
 def test_sim2sim_script_runs_both_simulators_from_a_trained_checkpoint(tmp_path):

@@ -421,6 +421,8 @@ SCRIPT_MISTAKES = {  # mistake: (script, its flags; {log_root} is the folder tha
                                                                   "{log_root}/net.pt", "--learning_rate", "-1"]),
     "time_to_walk --thresholds inf": ("time_to_walk.py", ["--log_root", "{log_root}", "--thresholds", "inf"]),
     "time_to_walk of cubebot": ("time_to_walk.py", ["--log_root", "{log_root}", "--task=cubebot"]),
+    "record_actuator_log --compare missing": ("record_actuator_log.py", [
+        "--task=anymal_flat", "--device=cpu", "--out", "{log_root}/a.npz", "--compare", "{log_root}/missing.npz"]),
     "plot_training of a folder without runs": ("plot_training.py", ["{log_root}"]),
     "export_mjcf -o a folder": ("export_mjcf.py", ["--task=cubebot", "-o", "{log_root}"]),
     "terrain_image -o .jpgg": ("terrain_image.py", ["--task=anymal_rough", "-o", "{log_root}/terrain.jpgg"]),

@@ -127,6 +127,9 @@ class MujocoRobot:
         ``friction`` observation)."""
         p, m = self.perturbation, self.model
         m.geom_friction[:, 0] *= p.friction
+        if m.body_mass[self.root_body] + p.added_mass <= 0:
+            raise UserError(f"--added_mass {p.added_mass:g} kg leaves the base no mass (it has "
+                            f"{m.body_mass[self.root_body]:.3g} kg): add more than -{m.body_mass[self.root_body]:.3g}")
         m.body_mass[self.root_body] += p.added_mass
         self.latency_steps = int(round(p.latency / self.physics_dt))
         self.push_steps = int(round(p.push_interval / self.dt)) if p.push_interval and p.push_velocity else 0
