@@ -266,3 +266,15 @@ def test_a_wandb_or_neptune_run_names_its_project_to_rsl_rls_writer(cfgs, logger
     assert resolve_class(train_cfg_to_rsl_rl(train_cfg)["logger"])[1] == {"project_name": "my_project"}
     apply_overrides(env_cfg, train_cfg, ["runner.logger=tensorboard"])
     assert train_cfg_to_rsl_rl(train_cfg)["logger"] == "tensorboard"
+
+
+@pytest.mark.parametrize("key, value", [("actor.class_name", "MLPModle"), ("critic.class_name", "my_pkg.models:Net"),
+                                        ("algorithm.class_name", "PPOO"),
+                                        ("actor.distribution_cfg.class_name", "Gaussian")])
+def test_a_class_rsl_rl_cannot_find_is_one_config_error(cfgs, key, value):
+    from legged_lab.envs.base.legged_robot_config import train_cfg_to_rsl_rl
+
+    env_cfg, train_cfg = cfgs
+    apply_overrides(env_cfg, train_cfg, [f"{key}={value}", "algorithm.capture_update=False"])
+    with pytest.raises(ConfigError, match=rf"{key}='{value}' is not a class rsl-rl can find"):
+        train_cfg_to_rsl_rl(train_cfg)

@@ -400,6 +400,18 @@ TRAIN_RULES = (
 )
 
 
+def _check_class(field: str, name) -> None:
+    """``name`` resolves to a class the way rsl-rl resolves it (a name in rsl_rl, or 'module.path:Class'): a
+    ConfigError naming the field, not rsl-rl's traceback once the env is built."""
+    from rsl_rl.utils.utils import resolve_callable
+
+    try:
+        resolve_callable(name)
+    except (ImportError, AttributeError, ValueError, TypeError) as exc:
+        raise ConfigError(f"{field}={name!r} is not a class rsl-rl can find ({type(exc).__name__}): name one of "
+                          "rsl_rl's (e.g. MLPModel, PPO) or give 'package.module:Class'") from exc
+
+
 def _log_writer(logger: str, project: str) -> str | dict:
     """rsl-rl's ``logger`` entry: tensorboard by name; W&B and Neptune as the writer class with its project (their
     plain names are deprecated in rsl-rl and read the project from keys this config does not have)."""
@@ -415,9 +427,12 @@ def train_cfg_to_rsl_rl(train_cfg: LeggedRobotCfgPPO) -> dict:
     runner = d.pop("runner")
     algorithm = dict(d["algorithm"])
     choice("algorithm.schedule", algorithm.get("schedule"), SCHEDULES)
+    _check_class("algorithm.class_name", algorithm.get("class_name"))
     for model in ("actor", "critic"):
+        _check_class(f"{model}.class_name", d[model].get("class_name"))
         choice(f"{model}.activation", d[model].get("activation"), ACTIVATIONS)
         if "distribution_cfg" in d[model]:
+            _check_class(f"{model}.distribution_cfg.class_name", d[model]["distribution_cfg"].get("class_name"))
             choice(f"{model}.distribution_cfg.std_type", d[model]["distribution_cfg"].get("std_type"), STD_TYPES)
     if not algorithm.get("capture_update"):
         algorithm.pop("capture_update", None)  # only SyncFreePPO takes it; rsl-rl's PPO rejects unknown keys
