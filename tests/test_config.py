@@ -228,6 +228,15 @@ def test_malformed_override(cfgs, item):
         apply_overrides(env_cfg, train_cfg, [item])
 
 
+def test_a_whole_dict_is_type_checked_entry_by_entry(cfgs):
+    env_cfg, train_cfg = cfgs
+    with pytest.raises(ConfigError, match=r"'control\.stiffness\.HFE' must be float .*, got 'stiff'"):
+        apply_overrides(env_cfg, train_cfg, ["control.stiffness={'HAA': 80, 'HFE': 'stiff'}"])
+    apply_overrides(env_cfg, train_cfg, ["control.stiffness={'HAA': 80, 'KFE': 70.5}"])
+    assert env_cfg.control.stiffness == {"HAA": 80.0, "KFE": 70.5}
+    assert isinstance(env_cfg.control.stiffness["HAA"], float)
+
+
 def test_set_by_path_into_dict_rejects_unknown_entry(cfgs):
     env_cfg, _ = cfgs
     with pytest.raises(ConfigError):

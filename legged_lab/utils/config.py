@@ -136,7 +136,9 @@ def _check_type(path: str, current: Any, value: Any) -> Any:
             return type(current)(value)
     elif isinstance(current, dict):
         if isinstance(value, dict):
-            return value
+            # Each value as its entry's (a new key as the first entry's: a table's values share a type).
+            like = next(iter(current.values()), None)
+            return {k: _check_type(f"{path}.{k}", current.get(k, like), v) for k, v in value.items()}
     else:
         return value
     raise ConfigError(
