@@ -34,7 +34,7 @@ from legged_lab.runs.folders import load_task_file_of_run
 from legged_lab.runs.runner import TrainingStopped, make_runner
 from legged_lab.task_registry import TaskOptions
 from legged_lab.utils import distributed
-from legged_lab.utils.cli import build_parser, parse_args, run_or_exit
+from legged_lab.utils.cli import build_parser, fail, parse_args, run_or_exit
 from legged_lab.utils.progress import seconds_since_process_start
 from legged_lab.utils.startup import STARTUP
 from legged_lab.utils.validation import check_values
@@ -90,6 +90,9 @@ def main(argv=None) -> None:
     parser.epilog = __doc__.split("\n\n", 2)[2]  # what a signal and --resume do
     parser.add_argument("--distributed", action="store_true", help="multi-GPU training under torchrun")
     args = parse_args(parser, argv)
+    if not args.resume and (args.load_run is not None or args.checkpoint is not None):
+        fail("--load_run and --checkpoint choose the checkpoint that --resume continues from: add --resume, or "
+             "drop them to train from scratch")
     try:
         run_or_exit(lambda: train(args.task, TaskOptions.from_args(args), args.headless, args.distributed))
     except KeyboardInterrupt:  # before training began: nothing to save

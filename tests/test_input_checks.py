@@ -414,6 +414,7 @@ SCRIPT_MISTAKES = {  # mistake: (script, its flags; {log_root} is the folder tha
     "num_envs 0": ("train.py", [*ENV_FLAGS, "--device", "cpu", "--num_envs", "0"]),
     "num_envs -5": ("train.py", [*ENV_FLAGS, "--device", "cpu", "--num_envs", "-5"]),
     "init_state.pos of 2": ("train.py", [*ENV_FLAGS, "--device", "cpu", "--set", "init_state.pos=[0,0]"]),
+    "load_run without resume": ("train.py", [*ENV_FLAGS, "--device", "cpu", "--load_run", "-1", "--checkpoint", "5"]),
     "unknown flag": ("train.py", [*ENV_FLAGS, "--device", "cpu", "--num_env", "2"]),
     "play --steps -3": ("play.py", [*ENV_FLAGS, "--device", "cpu", "--steps", "-3"]),
     "sim2sim --segment_s nan": ("sim2sim.py", [*ENV_FLAGS, "--device", "cpu", "--segment_s", "nan"]),
