@@ -23,7 +23,7 @@ from legged_lab import task_registry  # noqa: E402
 from legged_lab.robots.dof_test import format_table, run_dof_test  # noqa: E402
 from legged_lab.runs.folders import DEFAULT_LOG_ROOT  # noqa: E402
 from legged_lab.task_registry import TaskOptions  # noqa: E402
-from legged_lab.utils.cli import build_parser, output_folder, parse_args, positive_float, run_or_exit  # noqa: E402
+from legged_lab.utils.cli import TRAINING_FLAGS, build_parser, output_folder, parse_args, positive_float, run_or_exit  # noqa: E402
 
 
 def dof_test(args) -> dict:
@@ -42,7 +42,9 @@ def dof_test(args) -> dict:
 
 
 def main(argv=None) -> None:
-    parser = build_parser("Sweep every joint of a task's robot on its own and flag problems.")
+    parser = build_parser("Sweep every joint of a task's robot on its own and flag problems.",
+                          without=(*TRAINING_FLAGS, "--experiment_name", "--load_run", "--checkpoint",
+                                   "--headless"))
     parser.add_argument("--video", action="store_true", help="also write dof_test.mp4")
     parser.add_argument("--output", type=output_folder, help="output folder (default: logs/dof_test/<task>/)")
     parser.add_argument("--seconds_per_joint", type=positive_float, default=2.0,

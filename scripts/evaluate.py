@@ -12,7 +12,7 @@ from __future__ import annotations
 from legged_lab.runs.evaluation import evaluate_policy, format_table, summarize, write_results
 from legged_lab.runs.trained import load_trained
 from legged_lab.task_registry import TaskOptions
-from legged_lab.utils.cli import build_parser, parse_args, positive_int, run_or_exit
+from legged_lab.utils.cli import TRAINING_FLAGS, build_parser, parse_args, positive_int, run_or_exit
 
 
 def evaluate(args) -> list[dict]:
@@ -32,7 +32,7 @@ def evaluate(args) -> list[dict]:
 
 
 def main(argv=None) -> None:
-    parser = build_parser("Evaluate a trained policy.")
+    parser = build_parser("Evaluate a trained policy.", without=(*TRAINING_FLAGS, "--headless"))
     parser.add_argument("--episodes", type=positive_int, default=1000, help="episodes to run (spread over the envs)")
     args = parse_args(parser, argv)
     run_or_exit(lambda: evaluate(args))

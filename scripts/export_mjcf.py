@@ -15,7 +15,7 @@ from __future__ import annotations
 from legged_lab import task_registry
 from legged_lab.deploy.scene import KEYFRAME, write_scene
 from legged_lab.task_registry import TaskOptions
-from legged_lab.utils.cli import build_parser, output_file, parse_args, run_or_exit
+from legged_lab.utils.cli import LOADING_FLAGS, TRAINING_FLAGS, build_parser, output_file, parse_args, run_or_exit
 
 
 def export(args) -> None:
@@ -33,7 +33,8 @@ def export(args) -> None:
 
 
 def main(argv=None) -> None:
-    parser = build_parser("Export a task's scene as MJCF.")
+    parser = build_parser("Export a task's scene as MJCF.",
+                          without=(*TRAINING_FLAGS, *LOADING_FLAGS, "--num_envs", "--headless"))
     parser.add_argument("-o", "--output", type=output_file(".xml"), help="MJCF file to write (default: <task>.xml)")
     parser.add_argument("--position_actuators", action="store_true",
                         help="drive the joints with MuJoCo actuators holding the task's gains, not torque motors")

@@ -25,7 +25,7 @@ from legged_lab import task_registry  # noqa: E402
 from legged_lab.deploy.bundle import export_bundle  # noqa: E402
 from legged_lab.runs.trained import load_trained  # noqa: E402
 from legged_lab.task_registry import TaskOptions  # noqa: E402
-from legged_lab.utils.cli import build_parser, parse_args, positive_int, run_or_exit  # noqa: E402
+from legged_lab.utils.cli import TRAINING_FLAGS, build_parser, parse_args, positive_int, run_or_exit  # noqa: E402
 from legged_lab.utils.config import ConfigError  # noqa: E402
 from legged_lab.utils.plots import plot_traces  # noqa: E402
 from legged_lab.utils.progress import Progress  # noqa: E402
@@ -116,7 +116,7 @@ def play(args) -> None:
 
 
 def main(argv=None) -> None:
-    parser = build_parser("Replay a trained policy.")
+    parser = build_parser("Replay a trained policy.", without=TRAINING_FLAGS)
     parser.add_argument("--steps", type=positive_int,
                         help="control steps to replay (default: one episode; in the viewer: until it closes)")
     parser.add_argument("--no_video", action="store_true", help="--headless: skip the video")

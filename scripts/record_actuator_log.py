@@ -30,7 +30,15 @@ from legged_lab.actuators.log import ActuatorLog
 from legged_lab.actuators.recording import ActuatorRecorder
 from legged_lab.runs.trained import load_trained
 from legged_lab.task_registry import TaskOptions
-from legged_lab.utils.cli import build_parser, fail, non_negative_float, parse_args, positive_float, run_or_exit
+from legged_lab.utils.cli import (
+    TRAINING_FLAGS,
+    build_parser,
+    fail,
+    non_negative_float,
+    parse_args,
+    positive_float,
+    run_or_exit,
+)
 from legged_lab.utils.progress import Progress
 
 
@@ -99,7 +107,7 @@ def record(args) -> None:
 
 
 def main(argv=None) -> None:
-    p = build_parser(__doc__.splitlines()[0])
+    p = build_parser(__doc__.splitlines()[0], without=(*TRAINING_FLAGS, "--headless"))
     p.add_argument("--out", required=True, help="log file to write: .npz or .csv")
     p.add_argument("--seconds", type=positive_float, default=20.0, help="simulated seconds to record")
     p.add_argument("--amplitude", type=non_negative_float, default=1.0,

@@ -19,6 +19,7 @@ from legged_lab.deploy.mujoco_robot import Perturbation
 from legged_lab.runs.trained import load_trained
 from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import (
+    TRAINING_FLAGS,
     build_parser,
     finite_float,
     non_negative_float,
@@ -54,7 +55,8 @@ def run(args) -> None:
 
 
 def main(argv=None) -> None:
-    parser = build_parser("Run a trained policy in plain MuJoCo next to MuJoCo Warp.")
+    parser = build_parser("Run a trained policy in plain MuJoCo next to MuJoCo Warp.",
+                          without=(*TRAINING_FLAGS, "--num_envs", "--headless"))  # one world in each simulator
     parser.add_argument("--segment_s", type=positive_float, default=2.5,
                         help="seconds per scripted command (default 2.5)")
     parser.add_argument("--friction", type=positive_float, default=1.0,

@@ -10,7 +10,15 @@ from __future__ import annotations
 from legged_lab import task_registry
 from legged_lab.task_registry import TaskOptions
 from legged_lab.terrains import generate_terrain
-from legged_lab.utils.cli import FIGURE_SUFFIXES, build_parser, output_file, parse_args, run_or_exit
+from legged_lab.utils.cli import (
+    FIGURE_SUFFIXES,
+    LOADING_FLAGS,
+    TRAINING_FLAGS,
+    build_parser,
+    output_file,
+    parse_args,
+    run_or_exit,
+)
 from legged_lab.utils.config import ConfigError
 from legged_lab.utils.plots import plot_terrain
 
@@ -29,7 +37,8 @@ def write_image(args) -> None:
 
 
 def main(argv=None) -> None:
-    parser = build_parser("Draw a task's curriculum terrain (top view, coloured by height).", "anymal_rough")
+    parser = build_parser("Draw a task's curriculum terrain (top view, coloured by height).", "anymal_rough",
+                          without=(*TRAINING_FLAGS, *LOADING_FLAGS, "--num_envs", "--headless"))
     parser.add_argument("-o", "--output", type=output_file(*FIGURE_SUFFIXES),
                         help="PNG (or PDF, SVG) file to write (default: terrain_<task>.png)")
     args = parse_args(parser, argv)

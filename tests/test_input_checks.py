@@ -408,25 +408,38 @@ def test_the_env_refuses_a_missing_cuda_device_too(monkeypatch, no_robot):
 
 # ------------------------------------------------------------------------------------------------
 # the scripts: one line, exit 2, nothing written
-ENV_FLAGS = ("--task=anymal_flat", "--headless", "--log_root={log_root}")
-SCRIPT_MISTAKES = {  # mistake: (script, its flags; {log_root} is the folder that must stay empty)
-    "device cuda": ("train.py", [*ENV_FLAGS, "--device", "cuda"]),
-    "num_envs 0": ("train.py", [*ENV_FLAGS, "--device", "cpu", "--num_envs", "0"]),
-    "num_envs -5": ("train.py", [*ENV_FLAGS, "--device", "cpu", "--num_envs", "-5"]),
-    "init_state.pos of 2": ("train.py", [*ENV_FLAGS, "--device", "cpu", "--set", "init_state.pos=[0,0]"]),
-    "load_run without resume": ("train.py", [*ENV_FLAGS, "--device", "cpu", "--load_run", "-1", "--checkpoint", "5"]),
-    "unknown flag": ("train.py", [*ENV_FLAGS, "--device", "cpu", "--num_env", "2"]),
-    "play --steps -3": ("play.py", [*ENV_FLAGS, "--device", "cpu", "--steps", "-3"]),
-    "sim2sim --segment_s nan": ("sim2sim.py", [*ENV_FLAGS, "--device", "cpu", "--segment_s", "nan"]),
+ENV_FLAGS = ("--task=anymal_flat", "--log_root={log_root}")
+TRAIN_FLAGS = (*ENV_FLAGS, "--headless")  # (without it a machine with no display stops first)
+SCRIPT_MISTAKES = {  # mistake: (script, its flags ({log_root} must stay empty), what the line says)
+    "device cuda": ("train.py", [*TRAIN_FLAGS, "--device", "cuda"], "not available"),
+    "num_envs 0": ("train.py", [*TRAIN_FLAGS, "--device", "cpu", "--num_envs", "0"], "env.num_envs=0"),
+    "num_envs -5": ("train.py", [*TRAIN_FLAGS, "--device", "cpu", "--num_envs", "-5"], "env.num_envs=-5"),
+    "init_state.pos of 2": ("train.py", [*TRAIN_FLAGS, "--device", "cpu", "--set", "init_state.pos=[0,0]"],
+                            "init_state.pos=[0, 0]"),
+    "load_run without resume": ("train.py", [*TRAIN_FLAGS, "--device", "cpu", "--load_run", "-1", "--checkpoint", "5"],
+                                "add --resume"),
+    "unknown flag": ("train.py", [*TRAIN_FLAGS, "--device", "cpu", "--num_env", "2"],
+                     "unrecognized arguments: --num_env 2"),
+    "a flag the script does not use": ("export_mjcf.py", ["--task=cubebot", "--load_run", "x"],
+                                       "unrecognized arguments: --load_run x"),
+    "play --steps -3": ("play.py", [*TRAIN_FLAGS, "--device", "cpu", "--steps", "-3"],
+                        "argument --steps: '-3' is not an integer >= 1"),
+    "sim2sim --segment_s nan": ("sim2sim.py", [*ENV_FLAGS, "--device", "cpu", "--segment_s", "nan"],
+                                "argument --segment_s: 'nan' is not a number > 0"),
     "actuator net --learning_rate -1": ("train_actuator_net.py", ["--log", "{log_root}/log.npz", "--out",
-                                                                  "{log_root}/net.pt", "--learning_rate", "-1"]),
-    "time_to_walk --thresholds inf": ("time_to_walk.py", ["--log_root", "{log_root}", "--thresholds", "inf"]),
-    "time_to_walk of cubebot": ("time_to_walk.py", ["--log_root", "{log_root}", "--task=cubebot"]),
+                                                                  "{log_root}/net.pt", "--learning_rate", "-1"],
+                                        "argument --learning_rate: '-1' is not a number > 0"),
+    "time_to_walk --thresholds inf": ("time_to_walk.py", ["--log_root", "{log_root}", "--thresholds", "inf"],
+                                      "argument --thresholds: 'inf' is not a number in (0, 1]"),
+    "time_to_walk of cubebot": ("time_to_walk.py", ["--log_root", "{log_root}", "--task=cubebot"],
+                                "task cubebot has no tracking_lin_vel reward"),
     "record_actuator_log --compare missing": ("record_actuator_log.py", [
-        "--task=anymal_flat", "--device=cpu", "--out", "{log_root}/a.npz", "--compare", "{log_root}/missing.npz"]),
-    "plot_training of a folder without runs": ("plot_training.py", ["{log_root}"]),
-    "export_mjcf -o a folder": ("export_mjcf.py", ["--task=cubebot", "-o", "{log_root}"]),
-    "terrain_image -o .jpgg": ("terrain_image.py", ["--task=anymal_rough", "-o", "{log_root}/terrain.jpgg"]),
+        "--task=anymal_flat", "--device=cpu", "--out", "{log_root}/a.npz", "--compare", "{log_root}/missing.npz"],
+        "missing.npz not found"),
+    "plot_training of a folder without runs": ("plot_training.py", ["{log_root}"], "holds no training curves"),
+    "export_mjcf -o a folder": ("export_mjcf.py", ["--task=cubebot", "-o", "{log_root}"], "is a folder: name a .xml"),
+    "terrain_image -o .jpgg": ("terrain_image.py", ["--task=anymal_rough", "-o", "{log_root}/terrain.jpgg"],
+                               "terrain.jpgg: name a .png"),
 }
 
 
@@ -434,7 +447,7 @@ SCRIPT_MISTAKES = {  # mistake: (script, its flags; {log_root} is the folder tha
 def script_mistakes(tmp_path_factory):
     """Each script run with its mistake, side by side: {mistake: (completed process, log root)}."""
     runs = {}
-    for mistake, (script, argv) in SCRIPT_MISTAKES.items():
+    for mistake, (script, argv, _says) in SCRIPT_MISTAKES.items():
         log_root = tmp_path_factory.mktemp("logs")
         cmd = [sys.executable, str(ROOT / "scripts" / script), *(a.format(log_root=log_root) for a in argv)]
         runs[mistake] = (subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True),
@@ -450,4 +463,5 @@ def test_a_script_mistake_is_one_line_exit_2_and_nothing_written(script_mistakes
     lines = err.strip().splitlines()
     assert process.returncode == 2, err[-2000:]
     assert len(lines) == 1 and lines[0].startswith("error: ") and "Traceback" not in err
+    assert SCRIPT_MISTAKES[mistake][2] in lines[0], lines[0]
     assert not any(log_root.iterdir())

@@ -74,26 +74,40 @@ def output_folder(value: str) -> Path:
     return path
 
 
-def build_parser(description: str, default_task: str = "anymal_flat") -> argparse.ArgumentParser:
+TRAINING_FLAGS = ("--resume", "--run_name", "--max_iterations")  # what only train.py does
+LOADING_FLAGS = ("--experiment_name", "--load_run", "--checkpoint", "--log_root")  # which run's checkpoint
+
+
+def build_parser(description: str, default_task: str = "anymal_flat",
+                 without: tuple[str, ...] = ()) -> argparse.ArgumentParser:
+    """legged_gym's flags, less those in ``without`` (a script offers only the flags it uses: a flag it ignored
+    would be a silent mistake); the options of an omitted flag keep their defaults."""
     p = ArgumentParser(description=description)
-    p.add_argument("--task", default=default_task, help="registered task name (see --list_tasks)")
-    p.add_argument("--list_tasks", action="store_true", help="print the registered tasks and exit")
-    p.add_argument("--config_file", action="append", default=[],
-                   help="a Python file of your own that registers tasks (repeatable)")
-    p.add_argument("--resume", action="store_true", help="resume training from a checkpoint")
-    p.add_argument("--experiment_name", type=str, help="folder under logs/ (default: the task's)")
-    p.add_argument("--run_name", type=str, help="suffix of the run folder")
-    p.add_argument("--load_run", type=str, help="run folder to load; -1 = newest")
-    p.add_argument("--checkpoint", type=int, help="checkpoint number to load; -1 = newest")
-    p.add_argument("--headless", action="store_true",
-                   help="no viewer window: play.py records a video and plots, train.py trains without drawing")
-    p.add_argument("--num_envs", type=int, help="number of parallel worlds")
-    p.add_argument("--seed", type=int, help="random seed")
-    p.add_argument("--max_iterations", type=int, help="training iterations")
-    p.add_argument("--device", type=str, help="cpu, cuda or cuda:N (default: cuda when present)")
-    p.add_argument("--log_root", type=str, help="root folder of the runs (default: logs/ under the working directory)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override any config field by dotted path, e.g. --set rewards.scales.torques=-1e-4")
+
+    def add(flag: str, **kwargs) -> None:
+        if flag in without:
+            p.set_defaults(**{flag[2:]: False if kwargs.get("action") == "store_true" else None})
+        else:
+            p.add_argument(flag, **kwargs)
+
+    add("--task", default=default_task, help="registered task name (see --list_tasks)")
+    add("--list_tasks", action="store_true", help="print the registered tasks and exit")
+    add("--config_file", action="append", default=[],
+        help="a Python file of your own that registers tasks (repeatable)")
+    add("--resume", action="store_true", help="resume training from a checkpoint")
+    add("--experiment_name", type=str, help="folder under logs/ (default: the task's)")
+    add("--run_name", type=str, help="suffix of the run folder")
+    add("--load_run", type=str, help="run folder to load; -1 = newest")
+    add("--checkpoint", type=int, help="checkpoint number to load; -1 = newest")
+    add("--headless", action="store_true",
+        help="no viewer window: play.py records a video and plots, train.py trains without drawing")
+    add("--num_envs", type=int, help="number of parallel worlds")
+    add("--seed", type=int, help="random seed")
+    add("--max_iterations", type=int, help="training iterations")
+    add("--device", type=str, help="cpu, cuda or cuda:N (default: cuda when present)")
+    add("--log_root", type=str, help="root folder of the runs (default: logs/ under the working directory)")
+    add("--set", action="append", default=[], metavar="KEY=VALUE",
+        help="override any config field by dotted path, e.g. --set rewards.scales.torques=-1e-4")
     return p
 
 
