@@ -323,6 +323,8 @@ def test_the_newest_run_is_the_one_with_the_newest_checkpoint(tmp_path):
     assert get_load_path(tmp_path) == newer / "model_3.pt"
     os.utime(older / "model_3.pt", (3_000_000, 3_000_000))
     assert get_load_path(tmp_path) == older / "model_3.pt"
+    # A run named by its path is that run, even where the task's experiment folder does not exist.
+    assert get_load_path(tmp_path / "no_experiment", str(newer)) == newer / "model_3.pt"
 
 
 MY_ROBOT = """

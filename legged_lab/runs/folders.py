@@ -72,17 +72,19 @@ def checkpoints(run: Path) -> list[Path]:
 
 def get_load_path(root: Path, load_run: str = "-1", checkpoint: int = -1) -> Path:
     """Path of a checkpoint: ``load_run`` -1 is the run whose newest checkpoint was written last, ``checkpoint``
-    -1 the run's highest iteration."""
-    if not root.is_dir():
+    -1 the run's highest iteration. A ``load_run`` that is a folder's path is that run, wherever it lies."""
+    if str(load_run) != "-1" and Path(load_run).is_dir():
+        run = Path(load_run)
+    elif not root.is_dir():
         raise RunError(f"no runs in {root}: train first (scripts/train.py --task=...), or pass --log_root")
-    if str(load_run) == "-1":
+    elif str(load_run) == "-1":
         written = [(max(p.stat().st_mtime for p in models), run.name, run)
                    for run in root.iterdir() if run.is_dir() and (models := checkpoints(run))]
         if not written:
             raise RunError(f"no run with a checkpoint in {root}: train first, or pass --load_run")
         run = max(written)[2]
     else:
-        run = Path(load_run) if Path(load_run).is_dir() else root / str(load_run)
+        run = root / str(load_run)
         if not run.is_dir():
             available = sorted(p.name for p in root.iterdir() if p.is_dir())
             raise RunError(f"run '{load_run}' not found in {root}; available runs: {', '.join(available) or 'none'}")
