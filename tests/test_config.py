@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 
@@ -225,6 +226,16 @@ def test_train_keys_go_to_train_cfg(cfgs):
 def test_malformed_override(cfgs, item):
     env_cfg, train_cfg = cfgs
     with pytest.raises(ConfigError, match="key=value"):
+        apply_overrides(env_cfg, train_cfg, [item])
+
+
+@pytest.mark.parametrize("item, says", [
+    ("env.seed=3", "'env.seed' is not a key of the env config: seed is in the train"),
+    ("train.rewards.scales.torques=-1", "rewards.scales.torques is in the env"),
+])
+def test_a_key_under_the_wrong_prefix_names_its_config(cfgs, item, says):
+    env_cfg, train_cfg = cfgs
+    with pytest.raises(ConfigError, match=re.escape(says)):
         apply_overrides(env_cfg, train_cfg, [item])
 
 

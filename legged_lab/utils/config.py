@@ -191,6 +191,15 @@ def _raise_unknown(root: Any, path: str) -> None:
     raise ConfigError(f"unknown config key '{path}'{hint}")
 
 
+def _set_in(cfg: Any, path: str, value: Any, name: str, other: Any) -> None:
+    """``set_by_path`` into the config a prefix chose; a key of the other config says so."""
+    if path not in all_paths(cfg) and path in all_paths(other):
+        wrong = {"env": "train", "train": "env"}[name]
+        raise ConfigError(f"'{name}.{path}' is not a key of the {name} config: {path} is in the {wrong} config "
+                          f"(write {wrong}.{path}, or {path})")
+    set_by_path(cfg, path, value)
+
+
 def apply_overrides(env_cfg: Any, train_cfg: Any, overrides: list[str]) -> None:
     """Apply ``key=value`` overrides. A key may start with ``env.`` or ``train.``; otherwise it is looked up
     in the env config first and then in the train config."""
@@ -201,9 +210,9 @@ def apply_overrides(env_cfg: Any, train_cfg: Any, overrides: list[str]) -> None:
         key, value = key.strip(), parse_value(text.strip())
         # "env." and "train." pick a config, except where the env config's own "env" section is meant.
         if key.startswith("train."):
-            set_by_path(train_cfg, key[6:], value)
+            _set_in(train_cfg, key[6:], value, "train", env_cfg)
         elif key.startswith("env.") and key not in all_paths(env_cfg):
-            set_by_path(env_cfg, key[4:], value)
+            _set_in(env_cfg, key[4:], value, "env", train_cfg)
         else:
             head = key.split(".")[0]
             in_env, in_train = head in _fields(env_cfg), head in _fields(train_cfg)
