@@ -195,7 +195,8 @@ def unread_fields(cfgs: list[tuple[object, object]]) -> list[str]:
             head = path.split(".")[0]
             if head in whole:
                 continue  # checked below against the classes rsl-rl builds from them
-            passed = (head == "runner" and name in named and name in returned) or path in returned
+            # a runner field train_cfg_to_rsl_rl reads (runner["..."]), passed on or turned into an entry
+            passed = (head == "runner" and name in named) or path in returned
             if not (passed or _read_in_code(name, corpus)):
                 unread.add(f"train {path}")
         for section in sorted(whole & {"algorithm", "actor", "critic"}):
