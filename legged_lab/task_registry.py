@@ -23,7 +23,7 @@ from pathlib import Path
 
 import torch
 
-from legged_lab.utils.config import ConfigError, apply_overrides
+from legged_lab.utils.config import apply_overrides
 from legged_lab.utils.errors import UserError
 
 
@@ -183,6 +183,16 @@ def get_cfgs(name: str, options: TaskOptions | None = None):
     return env_cfg, train_cfg
 
 
+def check_cfgs(name: str, env_cfg, train_cfg) -> None:
+    """Every check of a task's configs that needs no robot: the env class's value rules and the train config as
+    rsl-rl gets it. Tools call it before anything slow is built or anything is printed."""
+    from legged_lab.envs.base.legged_robot_config import train_cfg_to_rsl_rl
+    from legged_lab.utils.validation import check_values
+
+    check_values(env_cfg, get_task(name).env_class.config_rules)
+    train_cfg_to_rsl_rl(train_cfg)
+
+
 def default_device() -> str:
     return "cuda:0" if torch.cuda.is_available() else "cpu"
 
@@ -227,10 +237,9 @@ def set_seed(seed: int) -> None:
 
     import numpy as np
 
-    from legged_lab.utils.validation import SEED
+    from legged_lab.utils.validation import SEED, check_value
 
-    if not SEED.test(seed):  # one ConfigError, not numpy's ValueError
-        raise ConfigError(f"seed={seed!r} is not allowed: it must be {SEED.text}")
+    check_value("seed", seed, SEED)  # one ConfigError, not numpy's ValueError
 
     random.seed(seed)
     np.random.seed(seed)

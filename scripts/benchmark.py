@@ -33,14 +33,13 @@ import torch
 import warp as wp
 
 from legged_lab import task_registry
-from legged_lab.envs.base.legged_robot_config import train_cfg_to_rsl_rl
 from legged_lab.runs.runner import make_runner
 from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import ArgumentParser, positive_int, run_or_exit
 from legged_lab.utils.cuda_graph import CapturedStage
 from legged_lab.utils.hardware import card_name, package_versions
 from legged_lab.utils.plots import pyplot
-from legged_lab.utils.validation import check_device, check_values
+from legged_lab.utils.validation import check_device
 
 DEFAULT_OUT = Path("logs") / "benchmarks"  # under the working directory, beside the training runs
 STAGES = ("physics", "env", "rollout", "train")
@@ -253,9 +252,7 @@ def run(args) -> None:
     device = args.device or task_registry.default_device()
     check_device(device)
     for task in args.task:  # every task and --set key before the first measurement, which can take minutes
-        env_cfg, train_cfg = task_registry.get_cfgs(task, TaskOptions(device=device, overrides=args.set))
-        check_values(env_cfg, task_registry.get_task(task).env_class.config_rules)
-        train_cfg_to_rsl_rl(train_cfg)
+        task_registry.check_cfgs(task, *task_registry.get_cfgs(task, TaskOptions(device=device, overrides=args.set)))
     card = card_name(device)
     runs = [(task, n) for task in args.task for n in args.num_envs]
     results = []

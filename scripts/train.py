@@ -29,7 +29,6 @@ import sys
 import time
 
 from legged_lab import task_registry
-from legged_lab.envs.base.legged_robot_config import TRAIN_RULES
 from legged_lab.runs.folders import load_task_file_of_run
 from legged_lab.runs.runner import TrainingStopped, make_runner
 from legged_lab.task_registry import TaskOptions
@@ -37,7 +36,6 @@ from legged_lab.utils import distributed
 from legged_lab.utils.cli import build_parser, fail, parse_args, run_or_exit
 from legged_lab.utils.progress import seconds_since_process_start
 from legged_lab.utils.startup import STARTUP
-from legged_lab.utils.validation import check_values
 
 SETUP_PHASES = ["robot", "simulator", "first reset", "runner"]  # what train.py's set-up line breaks down
 
@@ -48,8 +46,7 @@ def train(task: str, options: TaskOptions, headless: bool = True, multi_gpu: boo
     info = distributed.rank_info() if multi_gpu else distributed.RankInfo()
     env_cfg, train_cfg = task_registry.get_cfgs(task, options)  # --seed and --set train.seed=N alike
     # before anything is built or printed: a bad --max_iterations or --num_envs fails at once
-    check_values(train_cfg, TRAIN_RULES)
-    check_values(env_cfg, task_registry.get_task(task).env_class.config_rules)
+    task_registry.check_cfgs(task, env_cfg, train_cfg)
     options = distributed.configure(options, train_cfg, info)
     watching = not headless and info.is_main
     if watching:  # the viewer's modules load GLFW: imported only when drawn, a quarter second less start-up

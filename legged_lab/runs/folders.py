@@ -29,7 +29,7 @@ class RunError(UserError, LookupError):
 def _check_folder_name(field: str, name: str, flag: str) -> None:
     """``name`` is one folder below its parent: a path in it could reach, and overwrite, another run."""
     text = str(name)
-    if not text or text in (".", "..") or "/" in text or "\\" in text or os.sep in text:
+    if not text or text in (".", "..") or "/" in text or "\\" in text:
         raise RunError(f"{field}={text!r} is not a folder name (one name, no '/', not '.' or '..'): "
                        f"pass {flag} a plain name")
 

@@ -65,8 +65,10 @@ def read_scalars(run_dir: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]
         events = acc.Scalars(tag)
         out[tag] = (np.array([e.step for e in events]), np.array([e.value for e in events]))
     for old, new in RENAMED_TAGS:
-        if (old in out) != (new in out):
-            out[new if old in out else old] = out[old if old in out else new]
+        if old in out and new not in out:
+            out[new] = out[old]
+        elif new in out and old not in out:
+            out[old] = out[new]
     return out
 
 

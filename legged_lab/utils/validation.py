@@ -94,8 +94,14 @@ def check_values(cfg: Any, rules: Iterable[tuple[str, Allowed]]) -> None:
     replaces an earlier one, so a subclass's ``config_rules`` can narrow or widen the base's."""
     for path, allowed in dict(rules).items():
         value = get_by_path(cfg, path, _MISSING)
-        if value is not _MISSING and not allowed.test(value):
-            raise ConfigError(f"{path}={value!r} is not allowed: it must be {allowed.text}")
+        if value is not _MISSING:
+            check_value(path, value, allowed)
+
+
+def check_value(path: str, value: Any, allowed: Allowed) -> None:
+    """A ConfigError naming the field ``path``, the value and what is allowed, where ``allowed`` refuses it."""
+    if not allowed.test(value):
+        raise ConfigError(f"{path}={value!r} is not allowed: it must be {allowed.text}")
 
 
 def check_device(device: str) -> None:
