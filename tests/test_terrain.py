@@ -369,3 +369,36 @@ def test_terrain_image_script(tmp_path, capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "terrain.mesh_type='plane'" in err
+
+
+def _play_script():
+    spec = importlib.util.spec_from_file_location("play", ROOT / "scripts" / "play.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    return script
+
+
+def test_play_draws_legged_gyms_five_by_five_tiles_at_random_levels_unless_set():
+    from legged_lab.runs.trained import judged_cfgs
+    from legged_lab.utils.config import overridden_keys
+
+    play = _play_script()
+
+    def played(*overrides):
+        env_cfg, _ = judged_cfgs("anymal_rough", TaskOptions(device="cpu", overrides=overrides))
+        play.prepare_play_cfg(env_cfg, 64, overridden_keys(list(overrides)))
+        return env_cfg
+
+    env_cfg = played()
+    terrain = env_cfg.terrain
+    assert (terrain.num_rows, terrain.num_cols, terrain.curriculum) == (5, 5, False)
+    # the robots start on every level of the small grid, not on the curriculum's first ones
+    env, _ = task_registry.make_env("anymal_rough", TaskOptions(device="cpu"), env_cfg=env_cfg)
+    assert env.terrain.heights.shape[0] * env.terrain.horizontal_scale < 5 * 8.0 + 2 * 25.0 + 1.0
+    assert set(env.terrain_levels.tolist()) == {0, 1, 2, 3, 4}
+    terrain = played("env.terrain.num_rows=7", "terrain.curriculum=True").terrain
+    assert (terrain.num_rows, terrain.num_cols, terrain.curriculum) == (7, 5, True)
+    flat, _ = task_registry.get_cfgs("anymal_flat")
+    rows, cols = flat.terrain.num_rows, flat.terrain.num_cols
+    play.prepare_play_cfg(flat, None)
+    assert (flat.terrain.num_rows, flat.terrain.num_cols) == (rows, cols)  # a plane: no grid to draw

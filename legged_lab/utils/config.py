@@ -207,6 +207,12 @@ def _set_in(cfg: Any, path: str, value: Any, name: str, other: Any) -> None:
     set_by_path(cfg, path, value)
 
 
+def overridden_keys(overrides: list[str]) -> set[str]:
+    """The dotted keys that ``key=value`` overrides name: as written, and without a leading ``env.``."""
+    keys = {item.split("=", 1)[0].strip() for item in overrides or [] if "=" in item}
+    return keys | {key[4:] for key in keys if key.startswith("env.")}
+
+
 def apply_overrides(env_cfg: Any, train_cfg: Any, overrides: list[str]) -> None:
     """Apply ``key=value`` overrides. A key may start with ``env.`` or ``train.``; otherwise it is looked up
     in the env config first and then in the train config."""
