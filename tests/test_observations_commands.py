@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 import torch
 from conftest import DEFAULT_POSE, T, close
@@ -266,6 +267,23 @@ def test_absurd_velocity_or_penetration_counts_as_unstable(env):
     env.check_termination()
     assert env.unstable[3] and env.unstable.sum() >= 1
     env.cfg.sim.unstable_penetration = 0.25
+
+
+def test_deepest_penetration_is_each_worlds_deepest_contact_in_use(env):
+    for _ in range(30):  # dropped from 0.6 m, then standing on four feet
+        env.step(torch.zeros(4, 12))
+    env.sim.qpos[1, 2] += 1.0  # world 1 a metre up: no contact at all
+    env.sim.forward()
+    contact = env.sim.d.contact
+    n = int(env.sim.num_contacts)
+    depth, world = -contact.dist.numpy()[:n], contact.worldid.numpy()[:n]
+    expected = [max([0.0, *depth[world == w]]) for w in range(4)]
+    assert expected[1] == 0.0 and all(expected[w] > 1e-4 for w in (0, 2, 3))
+    np.testing.assert_allclose(env.sim.deepest_penetration().numpy(), expected, rtol=0, atol=0)
+    # slots past the contacts in use are stale and all say world 0: they must not count
+    assert n < contact.dist.shape[0]
+    contact.dist.numpy()[n:] = -1.0  # 1 m deep, unused
+    np.testing.assert_allclose(env.sim.deepest_penetration().numpy(), expected, rtol=0, atol=0)
 
 
 # ------------------------------------------------------------------------------------------------

@@ -47,6 +47,17 @@ import mujoco_warp as mjw  # noqa: E402
 
 from legged_lab.sim.options import adapt_to_mujoco_warp  # noqa: E402
 
+
+@wp.kernel
+def _deepest_penetration_kernel(nacon: wp.array(dtype=int), dist: wp.array(dtype=float),
+                                worldid: wp.array(dtype=int), deepest: wp.array(dtype=float)):
+    i = wp.tid()
+    if i < nacon[0]:
+        depth = -dist[i]
+        if depth > 0.0:
+            wp.atomic_max(deepest, worldid[i], depth)
+
+
 _compile_notice_given = False
 
 
@@ -150,11 +161,9 @@ class Simulator:
         self.solver_iterations = t(self.d.solver_niter)
         self.constraint_rows = t(self.d.nefc)
         # Contacts of the last physics step, all worlds in one list (the first nacon entries are in use).
-        self._contact_dist = t(self.d.contact.dist)
-        self._contact_world = t(self.d.contact.worldid)
         self.num_contacts = t(self.d.nacon)  # (1,) contacts in use, all worlds together
-        self._contact_slots = torch.arange(self._contact_dist.shape[0], device=self._contact_dist.device)
-        self._deepest = torch.zeros(num_worlds, device=self._contact_dist.device)
+        self._deepest = torch.zeros(num_worlds, device=self.qpos.device)
+        self._deepest_wp = wp.from_torch(self._deepest)
         self.reset_mask = t(self._reset_mask)
         # Per-world model fields (present only if listed in per_world_fields).
         self.model_fields = {name: t(getattr(self.m, name)) for name in per_world_fields}
@@ -198,10 +207,13 @@ class Simulator:
 
     def deepest_penetration(self) -> torch.Tensor:
         """Per world, the deepest penetration of its contacts in the last physics step (m; 0 without contacts).
-        Tensor work only: no host sync, so it runs inside a captured step."""
-        in_use = self._contact_slots < self.num_contacts
-        depth = torch.where(in_use, -self._contact_dist, 0.0).clamp(min=0.0)
-        return self._deepest.zero_().scatter_reduce_(0, self._contact_world.long(), depth, "amax")
+        One kernel over the contacts in use, no host sync (it runs inside a captured step). The unused slots of
+        the contact list all carry world 0: a reduction over every slot made the GPU serialize that many
+        atomic updates of world 0's entry."""
+        self._deepest.zero_()
+        wp.launch(_deepest_penetration_kernel, dim=self.d.contact.dist.shape[0], device=self.wp_device,
+                  inputs=[self.d.nacon, self.d.contact.dist, self.d.contact.worldid], outputs=[self._deepest_wp])
+        return self._deepest
 
     def overflowed_worlds(self) -> torch.Tensor:
         """Number of worlds whose contact or constraint buffers overflowed (a tensor; no host sync)."""
