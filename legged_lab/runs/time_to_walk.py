@@ -1,7 +1,9 @@
-"""When a run first tracked its velocity commands: the first iteration at which its logged
+"""When a run first did what its task asks. A velocity-tracking task: the first iteration at which its logged
 ``Episode_Reward/tracking_lin_vel`` reaches a share of the term's scale (rsl-rl logs the episode sum per
-second of episode, so perfect tracking logs the scale), its wall time and the env steps taken until then.
-scripts/time_to_walk.py measures it for fresh trainings and draws it with ``plot``."""
+second of episode, so perfect tracking logs the scale), its wall time and the env steps taken until then. A
+task judged in evaluation (an env class's ``evaluation_measure``, e.g. CubeBot's corner height): every
+checkpoint of the run evaluated in turn, and the first whose mean over the episodes reaches a threshold, timed
+by when it was written. scripts/time_to_walk.py measures either for fresh trainings and draws it with ``plot``."""
 
 from __future__ import annotations
 
@@ -10,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from legged_lab.runs.folders import RunError
+from legged_lab.runs.folders import RunError, checkpoints
 
 TAG = "Episode_Reward/tracking_lin_vel"
 
@@ -56,8 +58,44 @@ def tracking_curve(result: dict) -> tuple[np.ndarray, np.ndarray]:
     return wall - result["started_at"], values / scale
 
 
-def plot(results: list[dict], thresholds: list[float], title: str, path: Path) -> None:
-    """Each seed's tracking (fraction of the term's scale) against the seconds since its command."""
+def evaluated_crossings(task: str, run_dir: Path, start: float, thresholds: list[float], quantity: str,
+                        episodes: int, device: str, overrides: tuple[str, ...] = ()) -> dict:
+    """Evaluate every checkpoint of ``run_dir`` over ``episodes`` episodes (the task's judged configuration,
+    ``overrides`` applied as in its training) and, for each threshold, give the first checkpoint whose mean
+    ``quantity`` reaches it: its iteration, wall time from ``start`` (when the checkpoint was written) and env
+    steps. ``curve`` lists every checkpoint's (iteration, wall s, mean)."""
+    from legged_lab.runs.evaluation import evaluate_policy
+    from legged_lab.runs.trained import load_trained
+    from legged_lab.task_registry import TaskOptions
+
+    env_cfg = json.loads((run_dir / "env_cfg.json").read_text())
+    train_cfg = json.loads((run_dir / "train_cfg.json").read_text())
+    steps_per_iteration = int(env_cfg["env"]["num_envs"]) * int(train_cfg["runner"]["num_steps_per_env"])
+    paths = checkpoints(run_dir)
+    if not paths:
+        raise RunError(f"run {run_dir} has no model_*.pt checkpoint to evaluate")
+    num_envs = min(episodes, 1000)
+    trained = load_trained(task, TaskOptions(device=device, load_run=str(run_dir), checkpoint=-1,
+                                             overrides=tuple(overrides)),
+                           prepare_env_cfg=lambda cfg: setattr(cfg.env, "num_envs", num_envs))
+    curve = []
+    for path in paths:
+        trained.runner.load(str(path))
+        policy = trained.runner.get_inference_policy(str(trained.env.device))
+        value = float(evaluate_policy(trained.env, policy, episodes)[quantity].double().mean())
+        curve.append((int(path.stem.split("_")[1]), path.stat().st_mtime - start, value))
+        print(f"  checkpoint {path.name}: {quantity} {value:.3f}", flush=True)
+    out = {"quantity": quantity, "final": curve[-1][2], "iterations": curve[-1][0] + 1, "curve": curve}
+    for threshold in thresholds:
+        hit = next((point for point in curve if point[2] >= threshold), None)
+        out[f"{threshold:g}"] = None if hit is None else {
+            "iteration": hit[0], "wall_s": hit[1], "env_steps": (hit[0] + 1) * steps_per_iteration}
+    return out
+
+
+def plot(results: list[dict], thresholds: list[float], title: str, path: Path, ylabel: str | None = None) -> None:
+    """Each seed's measure against the seconds since its command: the tracking term (a fraction of its scale)
+    or, for a task judged in evaluation, its checkpoints' evaluated means (``ylabel`` names it)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -65,12 +103,17 @@ def plot(results: list[dict], thresholds: list[float], title: str, path: Path) -
 
     fig, ax = plt.subplots(figsize=(7, 4))
     for r in results:
-        ax.plot(*tracking_curve(r), label=f"seed {r['seed']}")
+        if "curve" in r:
+            _, seconds, values = zip(*r["curve"], strict=True)
+            ax.plot(np.array(seconds), np.array(values), marker="o", ms=3, label=f"seed {r['seed']}")
+        else:
+            ax.plot(*tracking_curve(r), label=f"seed {r['seed']}")
     for t in thresholds:
         ax.axhline(t, color="0.5", ls="--", lw=0.8)
     ax.set_xlabel("seconds since the command")
-    ax.set_ylabel("tracking_lin_vel / its scale")
-    ax.set_ylim(0, 1)
+    ax.set_ylabel(ylabel or "tracking_lin_vel / its scale")
+    if ylabel is None:
+        ax.set_ylim(0, 1)
     ax.set_title(title)
     ax.legend(loc="lower right")
     fig.tight_layout()

@@ -109,6 +109,9 @@ class LeggedRobot(VecEnv):
 
     # (field, allowed values) of the config, checked before anything is built; a subclass adds its fields' rules
     config_rules = ENV_RULES
+    # What scripts/time_to_walk.py judges a task that tracks no velocity command by: (an evaluate_policy
+    # per-episode quantity, its unit, the default threshold of its mean over the evaluated episodes).
+    evaluation_measure: tuple[str, str, float] | None = None
 
     def __init__(self, cfg: LeggedRobotCfg, device: str = "cpu") -> None:
         check_device(device)

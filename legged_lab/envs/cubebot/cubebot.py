@@ -25,6 +25,8 @@ class CubeBot(LeggedRobot):
         ("init_state.corner_start_tilt", NON_NEGATIVE),
         ("init_state.drop_height", NON_NEGATIVE),
     )
+    # learned once corner 0 stays at 0.5 m or higher (an edge holds it near 0.45 m) over the episodes' second halves
+    evaluation_measure = ("corner_height/second_half_mean", "m", 0.5)
 
     def _init_bodies(self) -> None:
         super()._init_bodies()
