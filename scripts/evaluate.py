@@ -9,22 +9,19 @@ needs no --config_file: the run recorded that file.
 
 from __future__ import annotations
 
-from legged_lab.runs.evaluation import evaluate_policy, format_table, summarize, write_results
-from legged_lab.runs.trained import load_trained
+from legged_lab.runs.evaluation import evaluate_policy, format_table, load_for_evaluation, summarize, write_results
 from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import TRAINING_FLAGS, build_parser, parse_args, positive_int, run_or_exit
 
 
 def evaluate(args) -> list[dict]:
-    num_envs = args.num_envs or min(args.episodes, 1000)
-    trained = load_trained(args.task, TaskOptions.from_args(args),
-                           prepare_env_cfg=lambda cfg: setattr(cfg.env, "num_envs", num_envs))
+    trained = load_for_evaluation(args.task, TaskOptions.from_args(args), args.episodes, args.num_envs)
     per_episode = evaluate_policy(trained.env, trained.policy, args.episodes,
                                   progress=lambda line: print(line, flush=True))
     rows = summarize(per_episode)
     it = trained.checkpoint.stem.split("_")[1]
     meta = {"task": args.task, "checkpoint": str(trained.checkpoint), "episodes": args.episodes,
-            "num_envs": num_envs}
+            "num_envs": trained.env.num_envs}
     csv_path, json_path = write_results(rows, trained.run_dir / f"evaluation_{it}", meta)
     print(format_table(rows))
     print(f"wrote {csv_path} and {json_path}")

@@ -105,10 +105,10 @@ def main(argv=None) -> None:
     p.add_argument("--device", default=None, help="passed to train.py")
     p.add_argument("--max_iterations", type=positive_int, default=None, help="passed to train.py (default: the task's)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="passed to train.py")
-    p.add_argument("--save_interval", type=positive_int, default=25,
-                   help="task judged in evaluation: iterations between the checkpoints that are evaluated")
-    p.add_argument("--episodes", type=positive_int, default=1000,
-                   help="task judged in evaluation: episodes per evaluated checkpoint")
+    p.add_argument("--save_interval", type=positive_int, default=None,
+                   help="task judged in evaluation: iterations between the checkpoints that are evaluated (25)")
+    p.add_argument("--episodes", type=positive_int, default=None,
+                   help="task judged in evaluation: episodes per evaluated checkpoint (1000)")
     p.add_argument("--log_root", type=Path, default=Path("logs"), help="where the runs go")
     p.add_argument("--out", type=Path, default=None,
                    help="JSON of the results (default: logs/benchmarks/time_to_walk_<task>.json)")
@@ -118,8 +118,15 @@ def main(argv=None) -> None:
         run_or_exit(lambda: check_device(args.device))
     extra = (["--device", args.device] if args.device else []) + (
         ["--max_iterations", str(args.max_iterations)] if args.max_iterations is not None else [])
-    if measure is not None:  # the checkpoints to evaluate (a --set of the user's, which comes after, wins)
-        extra += ["--set", f"runner.save_interval={args.save_interval}"]
+    if measure is None:
+        given = [flag for flag, value in (("--save_interval", args.save_interval), ("--episodes", args.episodes))
+                 if value is not None]
+        if given:
+            fail(f"{' and '.join(given)}: {args.task} is judged by its tracking_lin_vel curve, not by evaluated "
+                 "checkpoints; drop them")
+    else:  # the checkpoints to evaluate (a --set of the user's, which comes after, wins)
+        save_interval, episodes = args.save_interval or 25, args.episodes or 1000
+        extra += ["--set", f"runner.save_interval={save_interval}"]
     for item in args.set:
         extra += ["--set", item]
     if measure is None:
@@ -138,8 +145,8 @@ def main(argv=None) -> None:
         device = args.device or default_device()
 
         def judge(run_dir, start):
-            print(f"  evaluating the checkpoints over {args.episodes} episodes each", flush=True)
-            return evaluated_crossings(args.task, run_dir, start, thresholds, quantity, args.episodes, device,
+            print(f"  evaluating the checkpoints over {episodes} episodes each", flush=True)
+            return evaluated_crossings(args.task, run_dir, start, thresholds, quantity, episodes, device,
                                        tuple(args.set))
 
     out = args.out or args.log_root / "benchmarks" / f"time_to_walk_{args.task}.json"

@@ -430,9 +430,11 @@ SCRIPT_MISTAKES = {  # mistake: (script, its flags ({log_root} must stay empty),
                                                                   "{log_root}/net.pt", "--learning_rate", "-1"],
                                         "argument --learning_rate: '-1' is not a number > 0"),
     "time_to_walk --thresholds inf": ("time_to_walk.py", ["--log_root", "{log_root}", "--thresholds", "inf"],
-                                      "argument --thresholds: 'inf' is not a number in (0, 1]"),
-    "time_to_walk of cubebot": ("time_to_walk.py", ["--log_root", "{log_root}", "--task=cubebot"],
-                                "task cubebot has no tracking_lin_vel reward"),
+                                      "argument --thresholds: 'inf' is not a finite number"),
+    "time_to_walk --thresholds 1.5 of a tracking task": (
+        "time_to_walk.py", ["--log_root", "{log_root}", "--thresholds", "0.7", "1.5"], "fractions of the term's scale"),
+    "time_to_walk --episodes of a tracking task": (
+        "time_to_walk.py", ["--log_root", "{log_root}", "--episodes", "10"], "--episodes: anymal_flat is judged by"),
     "record_actuator_log --compare missing": ("record_actuator_log.py", [
         "--task=anymal_flat", "--device=cpu", "--out", "{log_root}/a.npz", "--compare", "{log_root}/missing.npz"],
         "missing.npz not found"),

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from torch.utils.tensorboard import SummaryWriter
 
-from legged_lab.runs.time_to_walk import first_crossings, plot, tracking_curve
+from legged_lab.runs.time_to_walk import first_crossings, first_reaching, plot, tracking_curve
 from legged_lab.utils.startup import StartupTimes, parse_phases
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -79,35 +79,38 @@ def test_time_to_walk_runs_train_py_and_records_its_set_up_phases(tmp_path):
     assert out.with_suffix(".png").stat().st_size > 1000
 
 
+SMALL = ("--set", "env.num_envs=8", "--set", "runner.num_steps_per_env=4", "--set", "env.episode_length_s=1.0")
+
+
 def test_a_task_judged_in_evaluation_is_timed_by_its_evaluated_checkpoints(tmp_path):
     """CubeBot has no tracking term: every checkpoint (saved every --save_interval iterations) is evaluated, and
-    a threshold's time is when the first checkpoint whose mean corner height reaches it was written. The first
-    checkpoint's value is what evaluate.py gives for it."""
+    a threshold's time is when the first checkpoint whose mean corner height reaches it was written. Each
+    checkpoint's value is what evaluate.py gives for it (the last one is checked)."""
     out, logs = tmp_path / "ttw.json", tmp_path / "logs"
     subprocess.run([sys.executable, str(ROOT / "scripts" / "time_to_walk.py"), "--task=cubebot", "--seeds", "2",
-                    "--device", "cpu", "--max_iterations", "4", "--set", "env.num_envs=8", "--set",
-                    "runner.num_steps_per_env=4", "--save_interval", "2", "--episodes", "8", "--thresholds", "0",
-                    "10", "--log_root", str(logs), "--out", str(out)],
+                    "--device", "cpu", "--max_iterations", "3", *SMALL, "--save_interval", "2", "--episodes", "8",
+                    "--thresholds", "0", "10", "--log_root", str(logs), "--out", str(out)],
                    check=True, capture_output=True, text=True, cwd=tmp_path, timeout=600)
     report = json.loads(out.read_text())
     assert report["measure"] == "corner_height/second_half_mean" and report["thresholds"] == [0.0, 10.0]
     seed = report["seeds"][0]
     iterations, seconds, heights = zip(*seed["curve"], strict=True)
-    assert iterations == (0, 2, 3)  # model_0, model_2 and the last one, model_3
-    assert 0 < seconds[0] <= seconds[1] <= seconds[2] <= seed["total_s"]
+    assert iterations == (0, 2)  # model_0 and the last one, model_2
+    assert 0 < seconds[0] <= seconds[1] <= seed["total_s"]
     assert all(0.05 < h < 0.6 for h in heights)  # a cube's corner: between lying on a face and standing on it
     assert seed["0"] == {"iteration": 0, "wall_s": seconds[0], "env_steps": 8 * 4}
     assert seed["10"] is None and seed["final"] == heights[-1]
     assert out.with_suffix(".png").stat().st_size > 1000
     evaluated = subprocess.run([sys.executable, str(ROOT / "scripts" / "evaluate.py"), "--task=cubebot", "--device",
-                                "cpu", "--log_root", str(logs), "--load_run", seed["run"], "--checkpoint", "0",
-                                "--episodes", "8", "--set", "env.num_envs=8", "--set", "runner.num_steps_per_env=4"],
+                                "cpu", "--log_root", str(logs), "--load_run", seed["run"], "--checkpoint", "2",
+                                "--episodes", "8", *SMALL],
                                check=True, capture_output=True, text=True, cwd=tmp_path, timeout=600)
     row = next(line for line in evaluated.stdout.splitlines() if line.startswith("corner_height/second_half_mean"))
-    assert abs(float(row.split()[1]) - heights[0]) < 1e-4
+    assert abs(float(row.split()[1]) - heights[-1]) < 1e-4
 
 
-def test_thresholds_of_a_tracking_task_are_shares_of_its_scale():
-    result = subprocess.run([sys.executable, str(ROOT / "scripts" / "time_to_walk.py"), "--task=anymal_flat",
-                             "--thresholds", "0.7", "1.5"], capture_output=True, text=True, timeout=300)
-    assert result.returncode == 2 and result.stderr.count("\n") == 1 and "(0, 1]" in result.stderr
+def test_the_first_point_reaching_a_threshold_counts_not_a_later_one():
+    points = [(0, 5.0, 0.10), (25, 9.0, 0.52), (50, 13.0, 0.47), (75, 17.0, 0.55)]  # (iteration, s, value)
+    out = first_reaching(points, [0.5, 0.54, 0.6], iteration_steps=100)
+    assert out["0.5"] == {"iteration": 25, "wall_s": 9.0, "env_steps": 26 * 100}  # not the dip's neighbour
+    assert out["0.54"]["iteration"] == 75 and out["0.6"] is None

@@ -12,6 +12,17 @@ import torch
 
 from legged_lab.utils.progress import Progress
 
+MAX_ENVS = 1000  # worlds an evaluation runs side by side (more episodes take several rounds)
+
+
+def load_for_evaluation(task: str, options, episodes: int, num_envs: int | None = None):
+    """The trained policy that ``options`` name, in the task's judged configuration (training aids off) with
+    ``num_envs`` worlds (default: one per episode, at most MAX_ENVS)."""
+    from legged_lab.runs.trained import load_trained
+
+    worlds = num_envs or min(episodes, MAX_ENVS)
+    return load_trained(task, options, prepare_env_cfg=lambda cfg: setattr(cfg.env, "num_envs", worlds))
+
 
 def evaluate_policy(env, policy, episodes: int, progress: Callable[[str], None] | None = None
                     ) -> dict[str, torch.Tensor]:

@@ -7,6 +7,7 @@ by when it was written. scripts/time_to_walk.py measures either for fresh traini
 
 from __future__ import annotations
 
+import gc
 import json
 from pathlib import Path
 
@@ -30,23 +31,33 @@ def read_tracking(run_dir: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             np.array([e.wall_time for e in events]))
 
 
+def steps_per_iteration(run_dir: Path) -> int:
+    """Env steps of one of the run's iterations (its worlds x steps per env), from its saved configs."""
+    env_cfg = json.loads((run_dir / "env_cfg.json").read_text())
+    train_cfg = json.loads((run_dir / "train_cfg.json").read_text())
+    return int(env_cfg["env"]["num_envs"]) * int(train_cfg["runner"]["num_steps_per_env"])
+
+
+def first_reaching(points: list[tuple[int, float, float]], thresholds: list[float], iteration_steps: int) -> dict:
+    """For each threshold, the first of ``points`` ((iteration, wall s, value), in order) whose value reaches it:
+    {"<threshold>": {"iteration", "wall_s", "env_steps"} or None}."""
+    out = {}
+    for threshold in thresholds:
+        hit = next((point for point in points if point[2] >= threshold), None)
+        out[f"{threshold:g}"] = None if hit is None else {
+            "iteration": hit[0], "wall_s": hit[1], "env_steps": (hit[0] + 1) * iteration_steps}
+    return out
+
+
 def first_crossings(run_dir: Path, start: float, thresholds: list[float]) -> dict:
     """For each threshold: the first iteration at or above it, its wall time from ``start`` and env steps."""
     env_cfg = json.loads((run_dir / "env_cfg.json").read_text())
-    train_cfg = json.loads((run_dir / "train_cfg.json").read_text())
     scale = float(env_cfg["rewards"]["scales"]["tracking_lin_vel"])
-    steps_per_iteration = int(env_cfg["env"]["num_envs"]) * int(train_cfg["runner"]["num_steps_per_env"])
     iterations, values, wall = read_tracking(run_dir)
     fraction = values / scale
+    points = [(int(it), float(w - start), float(f)) for it, w, f in zip(iterations, wall, fraction, strict=True)]
     out = {"final_fraction": float(fraction[-1]), "iterations": int(iterations[-1]) + 1}
-    for threshold in thresholds:
-        hit = np.nonzero(fraction >= threshold)[0]
-        if len(hit):
-            i = hit[0]
-            out[f"{threshold:g}"] = {"iteration": int(iterations[i]), "wall_s": float(wall[i] - start),
-                                     "env_steps": (int(iterations[i]) + 1) * steps_per_iteration}
-        else:
-            out[f"{threshold:g}"] = None
+    out.update(first_reaching(points, thresholds, steps_per_iteration(run_dir)))
     return out
 
 
@@ -60,36 +71,29 @@ def tracking_curve(result: dict) -> tuple[np.ndarray, np.ndarray]:
 
 def evaluated_crossings(task: str, run_dir: Path, start: float, thresholds: list[float], quantity: str,
                         episodes: int, device: str, overrides: tuple[str, ...] = ()) -> dict:
-    """Evaluate every checkpoint of ``run_dir`` over ``episodes`` episodes (the task's judged configuration,
-    ``overrides`` applied as in its training) and, for each threshold, give the first checkpoint whose mean
-    ``quantity`` reaches it: its iteration, wall time from ``start`` (when the checkpoint was written) and env
-    steps. ``curve`` lists every checkpoint's (iteration, wall s, mean)."""
-    from legged_lab.runs.evaluation import evaluate_policy
-    from legged_lab.runs.trained import load_trained
+    """Evaluate every checkpoint of ``run_dir`` as scripts/evaluate.py does (each in a freshly built and seeded
+    env, the task's judged configuration, ``overrides`` applied as in its training) and, for each threshold,
+    give the first checkpoint whose mean ``quantity`` over ``episodes`` episodes reaches it: its iteration, wall
+    time from ``start`` (when the checkpoint was written) and env steps. ``curve`` lists every checkpoint's
+    (iteration, wall s, mean)."""
+    from legged_lab.runs.evaluation import evaluate_policy, load_for_evaluation
     from legged_lab.task_registry import TaskOptions
 
-    env_cfg = json.loads((run_dir / "env_cfg.json").read_text())
-    train_cfg = json.loads((run_dir / "train_cfg.json").read_text())
-    steps_per_iteration = int(env_cfg["env"]["num_envs"]) * int(train_cfg["runner"]["num_steps_per_env"])
     paths = checkpoints(run_dir)
     if not paths:
         raise RunError(f"run {run_dir} has no model_*.pt checkpoint to evaluate")
-    num_envs = min(episodes, 1000)
-    trained = load_trained(task, TaskOptions(device=device, load_run=str(run_dir), checkpoint=-1,
-                                             overrides=tuple(overrides)),
-                           prepare_env_cfg=lambda cfg: setattr(cfg.env, "num_envs", num_envs))
     curve = []
     for path in paths:
-        trained.runner.load(str(path))
-        policy = trained.runner.get_inference_policy(str(trained.env.device))
-        value = float(evaluate_policy(trained.env, policy, episodes)[quantity].double().mean())
-        curve.append((int(path.stem.split("_")[1]), path.stat().st_mtime - start, value))
+        iteration = int(path.stem.split("_")[1])
+        options = TaskOptions(device=device, load_run=str(run_dir), checkpoint=iteration, overrides=tuple(overrides))
+        trained = load_for_evaluation(task, options, episodes)
+        value = float(evaluate_policy(trained.env, trained.policy, episodes)[quantity].double().mean())
+        curve.append((iteration, path.stat().st_mtime - start, value))
         print(f"  checkpoint {path.name}: {quantity} {value:.3f}", flush=True)
+        del trained
+        gc.collect()  # the env's graph of references: free its device memory before the next one is built
     out = {"quantity": quantity, "final": curve[-1][2], "iterations": curve[-1][0] + 1, "curve": curve}
-    for threshold in thresholds:
-        hit = next((point for point in curve if point[2] >= threshold), None)
-        out[f"{threshold:g}"] = None if hit is None else {
-            "iteration": hit[0], "wall_s": hit[1], "env_steps": (hit[0] + 1) * steps_per_iteration}
+    out.update(first_reaching(curve, thresholds, steps_per_iteration(run_dir)))
     return out
 
 

@@ -46,7 +46,6 @@ positive_float = _checked(float, lambda v: v > 0, "a number > 0")
 non_negative_float = _checked(float, lambda v: v >= 0, "a number >= 0")
 finite_float = _checked(float, lambda v: True, "a finite number")
 open_share = _checked(float, lambda v: 0 < v < 1, "a number in (0, 1)")
-share = _checked(float, lambda v: 0 < v <= 1, "a number in (0, 1]")
 
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
