@@ -26,32 +26,39 @@ from legged_lab.deploy.bundle import export_bundle  # noqa: E402
 from legged_lab.runs.trained import load_trained  # noqa: E402
 from legged_lab.task_registry import TaskOptions  # noqa: E402
 from legged_lab.utils.cli import TRAINING_FLAGS, build_parser, parse_args, positive_int, run_or_exit  # noqa: E402
-from legged_lab.utils.config import ConfigError, overridden_keys  # noqa: E402
+from legged_lab.utils.config import ConfigError, overridden_keys, set_by_path  # noqa: E402
 from legged_lab.utils.plots import plot_traces  # noqa: E402
 from legged_lab.utils.progress import Progress  # noqa: E402
 from legged_lab.viewer.interactive import FIX as VIEWER_FIX  # noqa: E402
 from legged_lab.viewer.interactive import play_interactive  # noqa: E402
 from legged_lab.viewer.window import require_display  # noqa: E402
 
-PLAY_TERRAIN = {"num_rows": 5, "num_cols": 5}  # legged_gym's play grid: tiles at most (rows = levels)
+PLAY_SETTINGS = {  # legged_gym's play settings, as {dotted path: value}; the terrain's on a heightfield only
+    "env.num_envs": lambda cfg: min(cfg.env.num_envs, 16),
+    "domain_rand.randomize_friction": lambda cfg: False,
+    "domain_rand.randomize_base_mass": lambda cfg: False,
+}
+PLAY_TERRAIN = {  # at most 5 x 5 tiles (rows are difficulty levels), every robot on a random level
+    "terrain.num_rows": lambda cfg: min(cfg.terrain.num_rows, 5),
+    "terrain.num_cols": lambda cfg: min(cfg.terrain.num_cols, 5),
+    "terrain.curriculum": lambda cfg: False,
+}
 
 
 def prepare_play_cfg(env_cfg, num_envs: int | None = None, overridden: set[str] = frozenset()) -> None:
-    """legged_gym's play settings: few envs (16 unless asked), no randomization (load_trained has already
-    removed the training aids: noise, pushes) and, on a heightfield, a 5 x 5 grid of tiles with every robot on a
-    random level (no curriculum). The small grid also makes a video on the CPU affordable: software GL draws every
-    cell of the height grid in every frame. Fields given with --set (``overridden``, their dotted paths) keep the
-    given values."""
-    env_cfg.env.num_envs = num_envs or min(env_cfg.env.num_envs, 16)
-    env_cfg.domain_rand.randomize_friction = False
-    env_cfg.domain_rand.randomize_base_mass = False
-    terrain = env_cfg.terrain
-    if terrain.mesh_type == "heightfield":
-        for field, most in PLAY_TERRAIN.items():
-            if f"terrain.{field}" not in overridden:
-                setattr(terrain, field, min(getattr(terrain, field), most))
-        if "terrain.curriculum" not in overridden:
-            terrain.curriculum = False
+    """legged_gym's play settings: few envs (16 unless asked), no friction or mass randomization (load_trained has
+    already removed the training aids: noise, pushes) and, on a heightfield, a 5 x 5 grid of tiles with every
+    robot on a random level (no curriculum). The small grid also makes a video on the CPU affordable: software GL
+    draws every cell of the height grid in every frame. Fields given with --set (``overridden``, their dotted
+    paths) and --num_envs keep the given values."""
+    settings = dict(PLAY_SETTINGS)
+    if env_cfg.terrain.mesh_type == "heightfield":
+        settings.update(PLAY_TERRAIN)
+    for key, value in settings.items():
+        if key not in overridden:
+            set_by_path(env_cfg, key, value(env_cfg))
+    if num_envs:
+        env_cfg.env.num_envs = num_envs
 
 
 class TraceRecorder:

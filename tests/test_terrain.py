@@ -378,7 +378,7 @@ def _play_script():
     return script
 
 
-def test_play_draws_legged_gyms_five_by_five_tiles_at_random_levels_unless_set():
+def test_play_uses_legged_gyms_settings_and_five_by_five_tiles_at_random_levels_unless_set():
     from legged_lab.runs.trained import judged_cfgs
     from legged_lab.utils.config import overridden_keys
 
@@ -398,6 +398,13 @@ def test_play_draws_legged_gyms_five_by_five_tiles_at_random_levels_unless_set()
     assert set(env.terrain_levels.tolist()) == {0, 1, 2, 3, 4}
     terrain = played("env.terrain.num_rows=7", "terrain.curriculum=True").terrain
     assert (terrain.num_rows, terrain.num_cols, terrain.curriculum) == (7, 5, True)
+    env_cfg, _ = judged_cfgs("anymal_rough", TaskOptions(device="cpu"))
+    play.prepare_play_cfg(env_cfg)
+    assert env_cfg.env.num_envs == min(env_cfg.env.num_envs_cpu, 16) and not env_cfg.domain_rand.randomize_friction
+    kept = ("env.num_envs=40", "domain_rand.randomize_friction=True")
+    env_cfg, _ = judged_cfgs("anymal_rough", TaskOptions(device="cpu", overrides=kept))
+    play.prepare_play_cfg(env_cfg, None, overridden_keys(list(kept)))
+    assert env_cfg.env.num_envs == 40 and env_cfg.domain_rand.randomize_friction
     flat, _ = task_registry.get_cfgs("anymal_flat")
     rows, cols = flat.terrain.num_rows, flat.terrain.num_cols
     play.prepare_play_cfg(flat, None)
