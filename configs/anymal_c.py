@@ -61,7 +61,7 @@ class AnymalCFlatCfg(LeggedRobotCfg):
 class AnymalCFlatCfgPPO(LeggedRobotCfgPPO):
     class runner(LeggedRobotCfgPPO.runner):
         experiment_name = "flat_anymal_c"  # legged_gym's log folder of the task
-        max_iterations = 300  # legged_gym's flat-task length; tracking reaches 0.86-0.90 (docs/results.md)
+        max_iterations = 300  # legged_gym's flat-task length; tracking ends at 0.84-0.90 (docs/results.md)
 
     class actor(LeggedRobotCfgPPO.actor):
         hidden_dims = [128, 64, 32]  # legged_gym's flat-task networks
