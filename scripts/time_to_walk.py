@@ -124,12 +124,6 @@ def main(argv=None) -> None:
         if given:
             fail(f"{' and '.join(given)}: {args.task} is judged by its tracking_lin_vel curve, not by evaluated "
                  "checkpoints; drop them")
-    else:  # the checkpoints to evaluate (a --set of the user's, which comes after, wins)
-        save_interval, episodes = args.save_interval or 25, args.episodes or 1000
-        extra += ["--set", f"runner.save_interval={save_interval}"]
-    for item in args.set:
-        extra += ["--set", item]
-    if measure is None:
         thresholds = args.thresholds or [0.7, 0.8]
         if not all(0 < t <= 1 for t in thresholds):
             fail(f"--thresholds {' '.join(format(t, 'g') for t in thresholds)}: a velocity-tracking task's thresholds "
@@ -142,12 +136,16 @@ def main(argv=None) -> None:
         quantity, unit, default = measure
         thresholds = args.thresholds or [default]
         ylabel = f"{quantity} ({unit}), evaluated"
+        save_interval, episodes = args.save_interval or 25, args.episodes or 1000
         device = args.device or default_device()
+        extra += ["--set", f"runner.save_interval={save_interval}"]  # before the user's --set, which wins
 
         def judge(run_dir, start):
             print(f"  evaluating the checkpoints over {episodes} episodes each", flush=True)
             return evaluated_crossings(args.task, run_dir, start, thresholds, quantity, episodes, device,
                                        tuple(args.set))
+    for item in args.set:
+        extra += ["--set", item]
 
     out = args.out or args.log_root / "benchmarks" / f"time_to_walk_{args.task}.json"
     device_name = card_name(args.device or default_device())

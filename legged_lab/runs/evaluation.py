@@ -10,6 +10,7 @@ from pathlib import Path
 
 import torch
 
+from legged_lab.runs.trained import load_trained
 from legged_lab.utils.progress import Progress
 
 MAX_ENVS = 1000  # worlds an evaluation runs side by side (more episodes take several rounds)
@@ -18,8 +19,6 @@ MAX_ENVS = 1000  # worlds an evaluation runs side by side (more episodes take se
 def load_for_evaluation(task: str, options, episodes: int, num_envs: int | None = None):
     """The trained policy that ``options`` name, in the task's judged configuration (training aids off) with
     ``num_envs`` worlds (default: one per episode, at most MAX_ENVS)."""
-    from legged_lab.runs.trained import load_trained
-
     worlds = num_envs or min(episodes, MAX_ENVS)
     return load_trained(task, options, prepare_env_cfg=lambda cfg: setattr(cfg.env, "num_envs", worlds))
 
