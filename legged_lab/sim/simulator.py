@@ -45,6 +45,7 @@ _init_warp_quietly()
 
 import mujoco_warp as mjw  # noqa: E402
 
+from legged_lab.sim import hfield_contacts  # noqa: E402
 from legged_lab.sim.options import adapt_to_mujoco_warp  # noqa: E402
 
 
@@ -120,6 +121,8 @@ class Simulator:
     def __init__(self, model: mujoco.MjModel, num_worlds: int, sim_cfg, device: str,
                  per_world_fields: tuple[str, ...] = ()) -> None:
         adapt_to_mujoco_warp(model)
+        if model.nhfield:
+            hfield_contacts.install()  # MuJoCo Warp's heightfield contacts at steep edges need a guard
         announce_compiling()
         self.mj_model = model
         self.num_worlds = num_worlds
