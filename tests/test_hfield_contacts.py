@@ -8,7 +8,6 @@ from __future__ import annotations
 import mujoco
 import mujoco_warp as mjw
 import numpy as np
-import pytest
 import torch
 from mujoco_warp._src import collision_driver
 
@@ -41,8 +40,8 @@ def _stepped_scene() -> mujoco.MjModel:
 
 
 def _warp_contacts(model: mujoco.MjModel, guard: bool):
-    """(depth, normal from the terrain, distance of the point from the sphere's centre) of every contact that
-    makes a constraint, through MuJoCo Warp's collision detection, guarded or not."""
+    """Per sphere, the deepest penetration of its contacts that make a constraint, and the up component of every
+    such contact's normal (from the terrain), through MuJoCo Warp's collision detection, guarded or not."""
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     m = mjw.put_model(model)
@@ -54,49 +53,55 @@ def _warp_contacts(model: mujoco.MjModel, guard: bool):
     n = int(d.nacon.numpy()[0])
     dist = d.contact.dist.numpy()[:n]
     active = dist < d.contact.includemargin.numpy()[:n]
-    sphere = d.contact.geom.numpy()[:n, 1]
-    normal = d.contact.frame.numpy()[:n, 0]
-    offset = np.linalg.norm(d.contact.pos.numpy()[:n] - d.geom_xpos.numpy()[0, sphere], axis=1)
-    return -dist[active], normal[active], offset[active]
+    sphere = d.contact.geom.numpy()[:n, 1][active]
+    deepest = {}
+    for s, depth in zip(sphere.tolist(), (-dist[active]).tolist(), strict=True):
+        deepest[s] = max(deepest.get(s, -1.0), depth)
+    return deepest, d.contact.frame.numpy()[:n, 0, 2][active]
 
 
-def _c_depths(model: mujoco.MjModel) -> np.ndarray:
+def _c_deepest(model: mujoco.MjModel) -> dict[int, float]:
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
-    return -np.array([c.dist for c in data.contact[:data.ncon]])
+    deepest = {}
+    for contact in data.contact[:data.ncon]:
+        sphere = int(contact.geom[1])
+        deepest[sphere] = max(deepest.get(sphere, -1.0), -float(contact.dist))
+    return deepest
 
 
 def test_unguarded_contacts_at_steep_edges_are_deeper_than_the_c_colliders():
-    """The defect the guard exists for: some of MuJoCo Warp's contacts at the steps are deeper than a sphere's
-    radius, with vertical normals, where MuJoCo's C collider finds every contact shallower than the radius."""
+    """The defect the guard exists for: at the steps some of MuJoCo Warp's contacts are deeper than a sphere's
+    radius, where MuJoCo's C collider finds every contact shallower than the radius."""
     model = _stepped_scene()
-    assert _c_depths(model).max() < RADIUS
-    depth, normal, _ = _warp_contacts(model, guard=False)
-    bad = depth > RADIUS
-    assert bad.sum() >= 5
-    assert np.allclose(np.abs(normal[bad, 2]), 1.0, atol=1e-3)
+    assert max(_c_deepest(model).values()) < RADIUS
+    deepest, _ = _warp_contacts(model, guard=False)
+    assert sum(depth > RADIUS for depth in deepest.values()) >= 5
 
 
-def test_guarded_contacts_at_steep_edges_stay_within_the_sphere():
+def test_guarded_contacts_at_steep_edges_are_as_deep_as_the_c_colliders():
+    """With the guard, every sphere the C collider finds in contact keeps a contact, none deeper than the C
+    collider's, and for nearly all (291 of 300) the deepest is as deep: the contacts switched off were EPA's
+    failures and the neighbouring prisms' contacts that stay are right; the other 9 are left 0.4-2 cm
+    shallower."""
     model = _stepped_scene()
-    depth, normal, offset = _warp_contacts(model, guard=True)
-    c_depth = _c_depths(model)
-    assert len(depth) > NSPHERES  # every sphere keeps its contacts: none was switched off wholesale
-    assert depth.max() <= RADIUS + 1e-6
-    assert normal[:, 2].min() >= 0.0  # none pushes a sphere down into the terrain
-    assert offset.max() <= RADIUS + 1e-4
-    # the shallow contacts (most of them) are what they were, as deep as the C collider's
-    assert np.median(depth) == pytest.approx(np.median(c_depth), abs=2e-3)
+    expected = _c_deepest(model)
+    deepest, up = _warp_contacts(model, guard=True)
+    assert set(deepest) == set(expected)
+    errors = np.array([deepest[s] - expected[s] for s in expected])
+    assert errors.max() < 2e-3
+    assert (np.abs(errors) < 2e-3).mean() >= 0.95
+    assert up.min() > 0.0
 
 
 def test_cassie_on_rough_terrain_under_random_actions_has_no_unstable_world():
     """Without the guard, Cassie's 2 cm toe spheres at the terrain's edges make 18 of these 16 x 150 world-steps
-    unstable (contacts 0.3-2.4 m deep); with it none."""
+    unstable (speeds over the limit, or contacts 0.3-2.4 m deep); with it none."""
     env_cfg, _ = task_registry.get_cfgs("cassie")
     env_cfg.env.num_envs = 16
     torch.manual_seed(0)
     env = task_registry.get_task("cassie").env_class(cfg=env_cfg, device="cpu")
-    assert collision_driver.collision is hfield_contacts._detect_and_guard
+    assert collision_driver.collision is hfield_contacts._detect_and_guard  # (installed process-wide)
     env.reset()
     generator = torch.Generator().manual_seed(0)
     for _ in range(150):

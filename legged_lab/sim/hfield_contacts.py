@@ -9,12 +9,14 @@ face in the same states. One such contact fires a foot at hundreds of rad/s: the
 reset, and a robot that steps near edges all the time (Cassie's toes, A1's feet) barely learns.
 
 The guard runs once per physics step over the contacts in use (one kernel, no host sync, inside the captured
-step): a heightfield contact whose normal points down (a heightfield's surface faces up) is switched off, and
-a penetration deeper than the geom's own thickness (a sphere's, capsule's or cylinder's radius, a box's
-smallest half-size) is clipped to it, which keeps a legitimately deep contact pushing out, and a contact point
-beyond the geom's reach is moved to the geom's deepest point along the normal. Contacts of every other pair
-are untouched. tests/test_hfield_contacts.py sets spheres against steps and compares the
-contacts with MuJoCo's C collider.
+step) and switches off a heightfield contact that shows EPA's failure: a normal pointing down (a heightfield's
+surface faces up), a penetration deeper than the geom's own thickness (a sphere's, capsule's or cylinder's
+radius, a box's smallest half-size), or a point beyond the geom's bounding sphere. MuJoCo Warp writes up to four
+contacts per geom and heightfield; the others, from the neighbouring prisms, stay, and on a stepped test terrain
+they are as deep as the C collider's for 291 of 300 spheres (the rest shallower, never deeper). The price: a
+geom that really sinks deeper than its own thickness loses that contact (the env's speed check still catches
+a world that blows up). Contacts of every other pair are untouched. tests/test_hfield_contacts.py sets spheres
+against steps and compares with MuJoCo's C collider.
 """
 
 from __future__ import annotations
@@ -63,12 +65,8 @@ def _guard_kernel(nacon: wp.array(dtype=int), geom_type: wp.array(dtype=int),
     w = contact_worldid[i]
     rbound = geom_rbound[w % geom_rbound.shape[0], other]
     thickness = _thickness(geom_type[other], geom_size[w % geom_size.shape[0], other], rbound)
-    dist = wp.max(contact_dist[i], -thickness)
-    contact_dist[i] = dist
-    center = geom_xpos[w, other]
-    if wp.length(contact_pos[i] - center) > rbound + wp.max(dist, 0.0):
-        # a point outside the geom's reach: the geom's deepest point along the normal, half the depth in
-        contact_pos[i] = center - normal * (thickness + 0.5 * dist)
+    if -contact_dist[i] > thickness or wp.length(contact_pos[i] - geom_xpos[w, other]) > rbound:
+        contact_dist[i] = contact_includemargin[i]  # EPA's failure: deeper than the geom, or away from it
 
 
 def guard_contacts(m, d) -> None:
