@@ -48,6 +48,8 @@ def _guard_kernel(nacon: wp.array(dtype=int), geom_type: wp.array(dtype=int),
     if i >= nacon[0]:
         return
     g = contact_geom[i]
+    if g[0] < 0 or g[1] < 0:  # a flex contact: no geom pair
+        return
     if geom_type[g[0]] == HFIELD:
         other = g[1]
         sign = 1.0  # the normal points from geom 0 (the terrain) to geom 1
