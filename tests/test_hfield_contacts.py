@@ -53,20 +53,21 @@ def _warp_contacts(model: mujoco.MjModel, guard: bool):
     n = int(d.nacon.numpy()[0])
     dist = d.contact.dist.numpy()[:n]
     active = dist < d.contact.includemargin.numpy()[:n]
-    sphere = d.contact.geom.numpy()[:n, 1][active]
-    deepest = {}
-    for s, depth in zip(sphere.tolist(), (-dist[active]).tolist(), strict=True):
-        deepest[s] = max(deepest.get(s, -1.0), depth)
-    return deepest, d.contact.frame.numpy()[:n, 0, 2][active]
+    spheres = d.contact.geom.numpy()[:n, 1][active]
+    return _deepest_per_sphere(spheres.tolist(), (-dist[active]).tolist()), d.contact.frame.numpy()[:n, 0, 2][active]
 
 
 def _c_deepest(model: mujoco.MjModel) -> dict[int, float]:
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
+    contacts = data.contact[:data.ncon]
+    return _deepest_per_sphere([int(c.geom[1]) for c in contacts], [-float(c.dist) for c in contacts])
+
+
+def _deepest_per_sphere(spheres: list[int], depths: list[float]) -> dict[int, float]:
     deepest = {}
-    for contact in data.contact[:data.ncon]:
-        sphere = int(contact.geom[1])
-        deepest[sphere] = max(deepest.get(sphere, -1.0), -float(contact.dist))
+    for sphere, depth in zip(spheres, depths, strict=True):
+        deepest[sphere] = max(deepest.get(sphere, -1.0), depth)
     return deepest
 
 

@@ -21,11 +21,16 @@ against steps and compares with MuJoCo's C collider.
 
 from __future__ import annotations
 
+import mujoco
 import warp as wp
 from mujoco_warp._src import collision_driver
 
-HFIELD = 1  # mjGEOM_HFIELD
-SPHERE, CAPSULE, ELLIPSOID, CYLINDER, BOX = 2, 3, 4, 5, 6
+HFIELD = wp.constant(int(mujoco.mjtGeom.mjGEOM_HFIELD))
+SPHERE = wp.constant(int(mujoco.mjtGeom.mjGEOM_SPHERE))
+CAPSULE = wp.constant(int(mujoco.mjtGeom.mjGEOM_CAPSULE))
+ELLIPSOID = wp.constant(int(mujoco.mjtGeom.mjGEOM_ELLIPSOID))
+CYLINDER = wp.constant(int(mujoco.mjtGeom.mjGEOM_CYLINDER))
+BOX = wp.constant(int(mujoco.mjtGeom.mjGEOM_BOX))
 
 
 @wp.func
@@ -58,10 +63,7 @@ def _guard_kernel(nacon: wp.array(dtype=int), geom_type: wp.array(dtype=int),
         sign = -1.0
     else:
         return
-    frame = contact_frame[i]
-    normal = sign * wp.vec3(frame[0, 0], frame[0, 1], frame[0, 2])  # from the terrain to the geom
-    up = normal[2]
-    if up < 0.0:
+    if sign * contact_frame[i][0, 2] < 0.0:  # the normal, from the terrain to the geom, points down
         contact_dist[i] = contact_includemargin[i]  # not below the margin: no constraint is made of it
         return
     w = contact_worldid[i]
