@@ -3,8 +3,10 @@
     python scripts/benchmark.py --task anymal_flat cubebot --num_envs 1024 4096 16384
 
 For each task and world count it measures
-  1. raw physics: graph-captured ``sim.step()`` (one MuJoCo Warp step) on the task's model (physics steps/s),
-  2. env step with random actions (env steps/s) and its ratio to (1) / decimation,
+  1. physics: the env's own physics of one control step (decimation x [actuator + MuJoCo Warp step]) alone,
+     graph-captured, timed from the state that (2) left (robots walking, falling and reset as in training:
+     every call restores that state first, and the restore alone is timed and subtracted), in physics steps/s,
+  2. env step with random actions (env steps/s) and its ratio to (1) / decimation (the physics ceiling),
   3. rollout with the policy in the loop (env steps/s),
   4. full PPO iterations, collection + learning (env steps/s),
   5. GPU memory per world (warp pool + torch allocations held by the env, divided by worlds).
@@ -59,14 +61,35 @@ def _timed(fn, steps: int, device) -> float:
     return time.perf_counter() - start
 
 
-def raw_physics(env, steps: int) -> float:
-    """Physics steps/s of the bare physics step (with contact forces) on the env's simulator, as a CUDA graph
-    on CUDA."""
-    sim = env.sim
-    step = CapturedStage(sim.step, "the bare physics step", None, env.device, sim.wp_device, enabled=True)
-    step()  # eager: compiles the kernels
-    step()  # captures, on CUDA
-    return env.num_envs * steps / _timed(step, steps, env.device)
+# The simulator's state that one control step reads and writes (actuator history aside).
+STATE_FIELDS = ("qpos", "qvel", "act", "ctrl", "qacc_warmstart", "qfrc_applied", "xfrc_applied", "time")
+
+
+def env_physics(env, steps: int) -> float:
+    """Physics steps/s of the env's physics alone (``env._simulate``: decimation x [actuator + MuJoCo Warp step]),
+    as a CUDA graph on CUDA, from the state the env is in now: every call first restores that state, so that
+    each one simulates the same control step of the worlds as the env step reaches them (a robot left to
+    itself would collapse, and lying bodies cost the solver and the heightfield collision several times what
+    walking ones do); the restore alone is timed and subtracted. The env is left in that state."""
+    sim, dev = env.sim, env.device
+    live = [t for t in (wp.to_torch(getattr(sim.d, name)) for name in STATE_FIELDS) if t.numel()]
+    saved = [t.clone() for t in live]
+
+    def restore():
+        for target, source in zip(live, saved, strict=True):
+            target.copy_(source)
+
+    def control_step():
+        restore()
+        env._simulate()
+
+    physics = CapturedStage(control_step, "the env's physics", None, dev, sim.wp_device, enabled=True)
+    restoring = CapturedStage(restore, "the state restore", None, dev, sim.wp_device, enabled=True)
+    for stage in (physics, restoring):
+        stage()  # eager: compiles the kernels
+        stage()  # captures, on CUDA
+    physics_s = _timed(physics, steps, dev) - _timed(restoring, steps, dev)  # the restores leave the state
+    return env.num_envs * env.cfg.control.decimation * steps / max(physics_s, 1e-9)
 
 
 def kernel_time_split(fn, steps: int, prefix: str = "") -> dict:
@@ -132,14 +155,6 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
     _sync(dev)
 
     decimation = env.cfg.control.decimation
-    physics = raw_physics(env, steps * decimation)
-    result = {
-        "task": task, "num_envs": num_envs, "decimation": decimation, "overrides": list(overrides),
-        "physics_steps_per_s": physics, "ceiling_env_steps_per_s": physics / decimation,
-        "setup_s": setup_s, "nconmax": env.sim.nconmax, "njmax": env.sim.njmax,
-    }
-    if stages == ("physics",):
-        return result
     env.reset()
     unstable = torch.zeros((), device=dev)
     random_step = _random_step(env, unstable)
@@ -150,6 +165,14 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
     env_bytes = (wp.get_mempool_used_mem_current(device) - warp_before
                  + torch.cuda.memory_allocated(dev) - torch_before) if cuda else 0
     env_step_s = _timed(random_step, steps, dev) / steps
+    physics = env_physics(env, steps)  # from the state these steps left
+    result = {
+        "task": task, "num_envs": num_envs, "decimation": decimation, "overrides": list(overrides),
+        "physics_steps_per_s": physics, "ceiling_env_steps_per_s": physics / decimation,
+        "setup_s": setup_s, "nconmax": env.sim.nconmax, "njmax": env.sim.njmax,
+    }
+    if stages == ("physics",):
+        return result
     result.update({
         "env_steps_per_s": env.num_envs / env_step_s,
         "env_to_ceiling": env.num_envs / env_step_s / (physics / decimation),
@@ -241,7 +264,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", nargs="+", action="extend", default=[], metavar="KEY=VALUE",
                    help="config overrides for every run (repeatable, or several after one --set)")
     p.add_argument("--stages", nargs="+", default=list(STAGES), choices=STAGES,
-                   help="what to measure; 'physics' alone skips the env, policy and training")
+                   help="what to measure; 'physics' alone skips the policy and training (the env steps still run: "
+                        "the physics is timed from the state they reach)")
     p.add_argument("--profile", action="store_true", help="also split an env step's kernel time (physics vs torch)")
     p.add_argument("--out", default=str(DEFAULT_OUT), help="folder for the JSON and PNG (default: %(default)s)")
     return p

@@ -318,6 +318,37 @@ def test_cubebot_study_mistyped_key_is_one_line_before_any_training(tmp_path):
     assert len(result.stderr.strip().splitlines()) == 1 and not list(tmp_path.iterdir())
 
 
+def test_benchmark_times_the_physics_from_the_envs_own_state_and_leaves_it_there():
+    """The ceiling's physics runs from the state the env step reached (standing, walking and falling robots):
+    every call of the env's physics starts from that same state, and the env is left in it."""
+    import warp as wp
+
+    from legged_lab import task_registry
+    from legged_lab.task_registry import TaskOptions
+    from scripts.benchmark import STATE_FIELDS, env_physics
+
+    env, _ = task_registry.make_env("anymal_flat", TaskOptions(device="cpu", num_envs=4, seed=1))
+    env.reset()
+    for _ in range(5):
+        env.step(torch.rand(env.num_envs, env.num_actions) * 2 - 1)
+    fields = {name: wp.to_torch(getattr(env.sim.d, name)) for name in STATE_FIELDS}
+    before = {name: t.clone() for name, t in fields.items()}
+    starts, simulate = [], env._simulate
+
+    def recorded_simulate():
+        starts.append({name: t.clone() for name, t in fields.items()})
+        simulate()
+
+    env._simulate = recorded_simulate
+    assert env_physics(env, 3) > 0.0
+    assert len(starts) == 2 + 3  # warm-up, capture (eager on the CPU), then the timed calls
+    for name, saved in before.items():
+        assert all(torch.equal(start[name], saved) for start in starts), name
+        assert torch.equal(fields[name], saved), name
+    simulate()  # what each call simulated: one control step
+    assert torch.allclose(env.sim.time, before["time"] + env.dt)
+
+
 def test_benchmark_bad_input_is_one_line_and_writes_nothing(tmp_path):
     for args, message in ((["--task", "cubebot", "--set", "sim.integrator=rk4"], "unknown sim.integrator 'rk4'"),
                           (["--task", "cubebot", "--set", "rewards.scales.corner_heigt=1"], "did you mean"),
