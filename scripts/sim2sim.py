@@ -16,6 +16,7 @@ from legged_lab import task_registry
 from legged_lab.deploy import sim2sim
 from legged_lab.deploy.bundle import export_bundle, load_bundle
 from legged_lab.deploy.mujoco_robot import Perturbation, check_added_mass
+from legged_lab.robots.description import ROOT_BODY
 from legged_lab.runs.trained import load_trained
 from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import (
@@ -38,8 +39,7 @@ def run(args) -> None:
 
     trained = load_trained(args.task, TaskOptions.from_args(args).replace(num_envs=1), prepare_env_cfg=prepare)
     task = task_registry.resolve_name(args.task)
-    # before anything is written; body 1 is the root link, the first body after the world
-    check_added_mass(float(trained.env.mj_model.body_mass[1]), args.added_mass)
+    check_added_mass(float(trained.env.mj_model.body_mass[ROOT_BODY]), args.added_mass)  # before anything is written
     folder = export_bundle(trained.env, trained.policy, trained.run_dir / "exported", task, trained.checkpoint)
     print(f"exported the bundle to {folder}")
     perturbation = Perturbation(friction=args.friction, added_mass=args.added_mass, latency=args.latency,

@@ -56,6 +56,9 @@ MESH_FILES = (".stl", ".obj")  # mesh files MuJoCo reads; .dae is converted (tri
 MESH_CACHE = Path(tempfile.gettempdir()) / "legged_lab_meshes"
 
 
+ROOT_BODY = 1  # the robot's root link in the compiled model: body 0 is MuJoCo's world, the URDF's root comes next
+
+
 @dataclasses.dataclass
 class JointInfo:
     """Per actuated joint, in model order."""

@@ -41,7 +41,7 @@ import torch
 
 from legged_lab.actuators import make_actuator
 from legged_lab.envs.base.legged_robot import _match_by_name, joint_drive
-from legged_lab.robots.description import build_robot
+from legged_lab.robots.description import ROOT_BODY, build_robot
 from legged_lab.sim.simulator import Simulator
 from legged_lab.utils.plots import pyplot, save_figure
 
@@ -117,7 +117,7 @@ def build_test_sim(env_cfg, device: str, num_worlds: int | None = None, lift: fl
     cfg.asset.fix_base_link = True
     robot = build_robot(cfg.asset, cfg.sim, cfg.terrain, cfg.viewer)
     model = robot.model
-    root = 1  # the URDF's root link, the first body after the world
+    root = ROOT_BODY
     if model.body_jntnum[root] != 0:
         raise RuntimeError(f"root body '{model.body(root).name}' has joints; expected a fixed base")
     model.body_pos[root][2] += lift  # a jointless child of the world: body_pos is its placement

@@ -41,7 +41,7 @@ from legged_lab.envs.base.terms import (
     reward_params,
     term_names,
 )
-from legged_lab.robots.description import build_robot
+from legged_lab.robots.description import ROOT_BODY, build_robot
 from legged_lab.sim.simulator import Simulator
 from legged_lab.terrains import HeightLookup
 from legged_lab.utils.config import ConfigError, choice, class_to_dict
@@ -213,8 +213,8 @@ class LeggedRobot(VecEnv):
             self.root_lin_vel_w = sim.qvel[:, 0:3]
             self.root_ang_vel_b = sim.qvel[:, 3:6]  # MuJoCo's free joint angular velocity is in the body frame
         else:
-            self.root_pos = sim.xpos[:, 1]
-            self.root_quat = sim.xquat[:, 1]
+            self.root_pos = sim.xpos[:, ROOT_BODY]
+            self.root_quat = sim.xquat[:, ROOT_BODY]
             self.root_lin_vel_w = torch.zeros(n, 3, device=dev)
             self.root_ang_vel_b = torch.zeros(n, 3, device=dev)
 
@@ -383,9 +383,8 @@ class LeggedRobot(VecEnv):
         if dr.randomize_base_mass:
             lo, hi = dr.added_mass_range
             self.added_mass = torch.rand(n, 1, device=dev) * (hi - lo) + lo
-            base = 1  # the root link is the first body after the world
             mass = self.sim.model_fields["body_mass"]
-            mass[:, base] = float(self.mj_model.body_mass[base]) + self.added_mass[:, 0]
+            mass[:, ROOT_BODY] = float(self.mj_model.body_mass[ROOT_BODY]) + self.added_mass[:, 0]
 
     # ---------------------------------------------------------------------------------------------
     # VecEnv interface
