@@ -6,8 +6,8 @@ Runs --steps physics steps eagerly under torch's profiler (CUPTI sees warp's ker
 state a short random-action rollout left (standing and falling robots, as in training), and prints the
 kernels by GPU time per physics step, the same grouped by MuJoCo Warp stage (source module: collision,
 constraint, solver, smooth, ...), and how many Newton iterations the worlds took. Kernel time is GPU
-time only; the graph-captured step's wall time (`scripts/benchmark.py`, stage physics) is the sum plus
-the gaps between kernels.
+time only; the graph-captured physics' wall time (`scripts/benchmark.py`, stage physics, which adds the actuator's
+kernel) is the sum plus the gaps between kernels.
 """
 
 from __future__ import annotations

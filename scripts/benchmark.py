@@ -18,7 +18,7 @@ the step's wall time: a wall time well above the kernel time means the host's la
 bottleneck), and the same split for one PPO update (``upd ms`` wall, ``upd krn ms`` torch kernels),
 measured on fresh envs after all timed runs, so that the profiler cannot slow the timings.
 ``--set`` applies config overrides (e.g. ``sim.iterations=4``) and ``--stages physics``
-measures only (1), for quick A/B runs of simulator settings.
+reports only (1) (the env steps it starts from still run), for quick A/B runs of simulator settings.
 """
 
 from __future__ import annotations
@@ -61,18 +61,21 @@ def _timed(fn, steps: int, device) -> float:
     return time.perf_counter() - start
 
 
-# The simulator's state that one control step reads and writes (actuator history aside).
-STATE_FIELDS = ("qpos", "qvel", "act", "ctrl", "qacc_warmstart", "qfrc_applied", "xfrc_applied", "time")
+# The simulator's state that a physics step carries to the next (MuJoCo's integration state and warm start).
+STATE_FIELDS = ("qpos", "qvel", "act", "history", "plastic", "ctrl", "qacc_warmstart", "qfrc_applied", "xfrc_applied",
+                "eq_active", "mocap_pos", "mocap_quat", "userdata", "time")
 
 
 def env_physics(env, steps: int) -> float:
     """Physics steps/s of the env's physics alone (``env._simulate``: decimation x [actuator + MuJoCo Warp step]),
-    as a CUDA graph on CUDA, from the state the env is in now: every call first restores that state, so that
-    each one simulates the same control step of the worlds as the env step reaches them (a robot left to
-    itself would collapse, and lying bodies cost the solver and the heightfield collision several times what
-    walking ones do); the restore alone is timed and subtracted. The env is left in that state."""
+    as a CUDA graph on CUDA, from the simulator's state now: every call first restores that state, so that
+    each one simulates a control step of the worlds as the env step reaches them (a robot left to itself
+    would collapse, and lying bodies cost the solver and the heightfield collision more than walking ones
+    do); the restore alone is timed and subtracted. The simulator is left in that state; an actuator's own
+    state (a network's history, a motor model's lag) goes on from the calls, which changes what it computes,
+    not the work."""
     sim, dev = env.sim, env.device
-    live = [t for t in (wp.to_torch(getattr(sim.d, name)) for name in STATE_FIELDS) if t.numel()]
+    live = [t for t in (wp.to_torch(getattr(sim.d, name)) for name in STATE_FIELDS) if t.numel()]  # model's fields
     saved = [t.clone() for t in live]
 
     def restore():

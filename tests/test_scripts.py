@@ -333,20 +333,21 @@ def test_benchmark_times_the_physics_from_the_envs_own_state_and_leaves_it_there
         env.step(torch.rand(env.num_envs, env.num_actions) * 2 - 1)
     fields = {name: wp.to_torch(getattr(env.sim.d, name)) for name in STATE_FIELDS}
     before = {name: t.clone() for name, t in fields.items()}
-    starts, simulate = [], env._simulate
+    starts, ends, simulate = [], [], env._simulate
 
     def recorded_simulate():
         starts.append({name: t.clone() for name, t in fields.items()})
         simulate()
+        ends.append({name: t.clone() for name, t in fields.items()})
 
     env._simulate = recorded_simulate
     assert env_physics(env, 3) > 0.0
     assert len(starts) == 2 + 3  # warm-up, capture (eager on the CPU), then the timed calls
     for name, saved in before.items():
         assert all(torch.equal(start[name], saved) for start in starts), name
+        assert all(torch.equal(end[name], ends[0][name]) for end in ends), name  # the same control step each time
         assert torch.equal(fields[name], saved), name
-    simulate()  # what each call simulated: one control step
-    assert torch.allclose(env.sim.time, before["time"] + env.dt)
+    assert torch.allclose(ends[0]["time"], before["time"] + env.dt)  # one control step: decimation physics steps
 
 
 def test_benchmark_bad_input_is_one_line_and_writes_nothing(tmp_path):

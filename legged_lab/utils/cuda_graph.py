@@ -15,8 +15,8 @@ it returned during the capture. Rules every capture here follows:
 - a replay rewrites the outputs in place; callers that keep outputs across calls (rsl-rl keeps every step's
   observations and logs) get copies.
 
-``CapturedStage`` is a stage of simulation work (the env step, the env reset, the benchmark's bare physics
-step): eager on its first call, captured on its second, replayed after. ``capture_training_step`` is torch's
+``CapturedStage`` is a stage of simulation work (the env step, the env reset, the benchmark's physics
+stage): eager on its first call, captured on its second, replayed after. ``capture_training_step`` is torch's
 recipe for a network's forward, backward and optimizer step (the PPO update), whose warm-up runs on a side
 stream.
 """
