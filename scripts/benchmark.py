@@ -1,6 +1,7 @@
 """Throughput benchmark: physics ceiling, env step, policy rollout, training, memory.
 
     python scripts/benchmark.py --task anymal_flat cubebot --num_envs 1024 4096 16384
+    python scripts/benchmark.py --task all --num_envs 4096          # every registered task
 
 For each task and world count it measures
   1. physics: the env's own physics of one control step (decimation x [actuator + MuJoCo Warp step]) alone,
@@ -10,8 +11,9 @@ For each task and world count it measures
   3. rollout with the policy in the loop (env steps/s),
   4. full PPO iterations, collection + learning (env steps/s),
   5. GPU memory per world (warp pool + torch allocations held by the env, divided by worlds).
-It prints one table and writes JSON (card, versions, date, the command) and a PNG of env steps/s
-against num_envs into --out (default: logs/benchmarks/ under the working directory).
+It prints one table and writes JSON (card, versions, date, the command; rewritten after every run, so that a
+benchmark cut off keeps the runs that finished) and a PNG of env steps/s against num_envs into --out
+(default: logs/benchmarks/ under the working directory).
 
 ``--profile`` adds where an env step's time goes (CUDA kernel time of physics vs torch ops, against
 the step's wall time: a wall time well above the kernel time means the host's launches are the
@@ -259,7 +261,7 @@ def plot_results(results: list[dict], path: Path, card: str) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     p = ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--task", nargs="+", default=["anymal_flat"])
+    p.add_argument("--task", nargs="+", default=["anymal_flat"], help="tasks, or all: every registered one")
     p.add_argument("--num_envs", nargs="+", type=positive_int, default=[1024, 4096, 16384])
     p.add_argument("--steps", type=positive_int, default=200, help="timed steps for (1)-(3)")
     p.add_argument("--iterations", type=positive_int, default=5, help="timed PPO iterations for (4)")
@@ -278,21 +280,45 @@ def run(args) -> None:
     stages = tuple(s for s in STAGES if s in args.stages)
     device = args.device or task_registry.default_device()
     check_device(device)
-    for task in args.task:  # every task and --set key before the first measurement, which can take minutes
+    tasks = task_registry.task_names() if args.task == ["all"] else args.task
+    for task in tasks:  # every task and --set key before the first measurement, which can take minutes
         task_registry.check_cfgs(task, *task_registry.get_cfgs(task, TaskOptions(device=device, overrides=args.set)))
     card = card_name(device)
-    runs = [(task, n) for task in args.task for n in args.num_envs]
+    out = Path(args.out)
+    stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
+    slug = card.replace(" ", "_").replace("/", "_")
+    label = "_ab" if args.set or stages != STAGES else ""
+    json_path = out / f"{stamp}_{slug}{label}.json"
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                            cwd=Path(__file__).resolve().parent).stdout.strip() or "unknown"
     results = []
+    payload = {
+        "date": stamp, "card": card, "device": device, "commit": commit,
+        "versions": package_versions(),
+        "command": "python scripts/benchmark.py " + " ".join(
+            ["--task", *args.task, "--num_envs", *map(str, args.num_envs), "--steps", str(args.steps),
+             "--iterations", str(args.iterations), "--stages", *stages]
+            + (["--set", *args.set] if args.set else []) + (["--profile"] if args.profile else [])),
+        "results": results,
+    }
+
+    def save() -> None:  # after every run: a benchmark cut off later keeps the runs that finished
+        out.mkdir(parents=True, exist_ok=True)
+        json_path.write_text(json.dumps(payload, indent=2))
+
+    runs = [(task, n) for task in tasks for n in args.num_envs]
     for task, n in runs:
         print(f"benchmarking {task} with {n} envs on {card} ...", flush=True)
         results.append(benchmark_one(task, n, device, args.steps, args.iterations, args.set, stages))
-        print("result " + json.dumps(results[-1]), flush=True)  # kept even if a later run is cut off
+        print("result " + json.dumps(results[-1]), flush=True)
+        save()
         _release(device)
     if args.profile and stages != ("physics",):
         for (task, n), result in zip(runs, results, strict=True):
             print(f"profiling {task} with {n} envs ...", flush=True)
             result.update(profile_one(task, n, device, args.steps, args.set, update="train" in stages))
             print("profile " + json.dumps(result), flush=True)
+            save()
             _release(device)
     columns = [  # (heading, key, format); a column shows when its stage ran
         ("physics/s", "physics_steps_per_s", "12.3g"), ("ceiling/s", "ceiling_env_steps_per_s", "12.3g"),
@@ -304,31 +330,14 @@ def run(args) -> None:
         ("MB/world", "env_memory_bytes_per_world", "10.3f"), ("unstable", "unstable_world_steps", "9.0f"),
     ]
     columns = [c for c in columns if c[1] in results[0]]
-    lines = [f"{'task':<14}{'envs':>7}" + "".join(f"{h:>{f.split('.')[0]}}" for h, _, f in columns)]
+    width = max(14, *(len(task) + 2 for task in tasks))
+    lines = [f"{'task':<{width}}{'envs':>7}" + "".join(f"{h:>{f.split('.')[0]}}" for h, _, f in columns)]
     for r in results:
         cells = [r[k] / 2**20 if k == "env_memory_bytes_per_world" else r[k] for _, k, _ in columns]
         row = "".join(f"{v:{f}}" for v, (_, _, f) in zip(cells, columns, strict=True))
-        lines.append(f"{r['task']:<14}{r['num_envs']:>7}" + row)
+        lines.append(f"{r['task']:<{width}}{r['num_envs']:>7}" + row)
     if args.set:
         lines.append("overrides: " + " ".join(args.set))
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
-    slug = card.replace(" ", "_").replace("/", "_")
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                            cwd=Path(__file__).resolve().parent).stdout.strip() or "unknown"
-    payload = {
-        "date": stamp, "card": card, "device": device, "commit": commit,
-        "versions": package_versions(),
-        "command": "python scripts/benchmark.py " + " ".join(
-            ["--task", *args.task, "--num_envs", *map(str, args.num_envs), "--steps", str(args.steps),
-             "--iterations", str(args.iterations), "--stages", *stages]
-            + (["--set", *args.set] if args.set else []) + (["--profile"] if args.profile else [])),
-        "results": results,
-    }
-    label = "_ab" if args.set or stages != STAGES else ""
-    json_path = out / f"{stamp}_{slug}{label}.json"
-    json_path.write_text(json.dumps(payload, indent=2))
     plot_results(results, out / f"{stamp}_{slug}{label}.png", card)
     print("\n".join(lines))
     print(f"wrote {json_path}")

@@ -350,6 +350,39 @@ def test_benchmark_times_the_physics_from_the_envs_own_state_and_leaves_it_there
     assert torch.allclose(ends[0]["time"], before["time"] + env.dt)  # one control step: decimation physics steps
 
 
+def test_benchmark_all_runs_every_registered_task_and_keeps_the_runs_done_when_cut_off(tmp_path, monkeypatch):
+    """--task all benchmarks every registered task; the JSON is rewritten after every run, so a benchmark
+    that fails (or is killed) on a later task keeps the earlier ones."""
+    import json
+
+    import scripts.benchmark as benchmark
+    from legged_lab import task_registry
+
+    done = []
+
+    def fake_run(task, num_envs, *args, **kwargs):
+        if len(done) == 2:
+            raise RuntimeError("cut off")
+        done.append(task)
+        return {"task": task, "num_envs": num_envs, "physics_steps_per_s": 4.0, "ceiling_env_steps_per_s": 1.0}
+
+    monkeypatch.setattr(benchmark, "benchmark_one", fake_run)
+    args = benchmark.build_parser().parse_args(["--task", "all", "--num_envs", "4", "--device", "cpu",
+                                                "--out", str(tmp_path)])
+    with pytest.raises(RuntimeError, match="cut off"):
+        benchmark.run(args)
+    (record,) = tmp_path.glob("*.json")
+    saved = json.loads(record.read_text())
+    assert done == task_registry.task_names()[:2]
+    assert [r["task"] for r in saved["results"]] == done and "--task all" in saved["command"]
+
+    done.clear()
+    monkeypatch.setattr(benchmark, "benchmark_one", lambda task, n, *a, **k: done.append(task) or
+                        {"task": task, "num_envs": n, "physics_steps_per_s": 4.0, "ceiling_env_steps_per_s": 1.0})
+    benchmark.run(args)
+    assert done == task_registry.task_names() and len(done) >= 11
+
+
 def test_benchmark_bad_input_is_one_line_and_writes_nothing(tmp_path):
     for args, message in ((["--task", "cubebot", "--set", "sim.integrator=rk4"], "unknown sim.integrator 'rk4'"),
                           (["--task", "cubebot", "--set", "rewards.scales.corner_heigt=1"], "did you mean"),
