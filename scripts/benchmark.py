@@ -77,7 +77,7 @@ def env_physics(env, steps: int) -> float:
     state (a network's history, a motor model's lag) goes on from the calls, which changes what it computes,
     not the work."""
     sim, dev = env.sim, env.device
-    live = [t for t in (wp.to_torch(getattr(sim.d, name)) for name in STATE_FIELDS) if t.numel()]  # model's fields
+    live = [t for t in (wp.to_torch(getattr(sim.d, name)) for name in STATE_FIELDS) if t.numel()]  # those the model has
     saved = [t.clone() for t in live]
 
     def restore():

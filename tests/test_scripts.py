@@ -358,10 +358,10 @@ def test_benchmark_all_runs_every_registered_task_and_keeps_the_runs_done_when_c
     import scripts.benchmark as benchmark
     from legged_lab import task_registry
 
-    done = []
+    done, cut_after = [], [2]
 
     def fake_run(task, num_envs, *args, **kwargs):
-        if len(done) == 2:
+        if len(done) in cut_after:
             raise RuntimeError("cut off")
         done.append(task)
         return {"task": task, "num_envs": num_envs, "physics_steps_per_s": 4.0, "ceiling_env_steps_per_s": 1.0}
@@ -377,8 +377,7 @@ def test_benchmark_all_runs_every_registered_task_and_keeps_the_runs_done_when_c
     assert [r["task"] for r in saved["results"]] == done and "--task all" in saved["command"]
 
     done.clear()
-    monkeypatch.setattr(benchmark, "benchmark_one", lambda task, n, *a, **k: done.append(task) or
-                        {"task": task, "num_envs": n, "physics_steps_per_s": 4.0, "ceiling_env_steps_per_s": 1.0})
+    cut_after.clear()
     benchmark.run(args)
     assert done == task_registry.task_names() and len(done) >= 11
 
