@@ -5,8 +5,9 @@
 
 For each task and world count it measures
   1. physics: the env's own physics of one control step (decimation x [actuator + MuJoCo Warp step]) alone,
-     graph-captured, timed from the state that (2) left (robots walking, falling and reset as in training:
-     every call restores that state first, and the restore alone is timed and subtracted), in physics steps/s,
+     graph-captured, timed from 8 states that (2)'s timed steps went through, evenly spread (robots standing,
+     walking, falling and reset: every call restores the next one first, and the restores alone are timed and
+     subtracted), in physics steps/s,
   2. env step with random actions (env steps/s) and its ratio to (1) / decimation (the physics ceiling),
   3. rollout with the policy in the loop (env steps/s),
   4. full PPO iterations, collection + learning (env steps/s),
@@ -66,35 +67,57 @@ def _timed(fn, steps: int, device) -> float:
 # The simulator's state that a physics step carries to the next (MuJoCo's integration state and warm start).
 STATE_FIELDS = ("qpos", "qvel", "act", "history", "plastic", "ctrl", "qacc_warmstart", "qfrc_applied", "xfrc_applied",
                 "eq_active", "mocap_pos", "mocap_quat", "userdata", "time")
+SAMPLED_STATES = 8  # states of the env stage the physics stage starts from, evenly spread over its timed steps
 
 
-def env_physics(env, steps: int) -> float:
+def simulator_state(env) -> list[torch.Tensor]:
+    """The simulator's STATE_FIELDS that this model has, as torch views of its warp arrays."""
+    return [t for t in (wp.to_torch(getattr(env.sim.d, name)) for name in STATE_FIELDS) if t.numel()]
+
+
+def timed_sampling_states(fn, steps: int, device, state: list[torch.Tensor], samples: int):
+    """Time ``steps`` calls of fn in ``samples`` equal runs, copying ``state`` after each run (untimed): the
+    seconds, and the copies (the last one is the state the calls end in)."""
+    samples = min(samples, steps)
+    seconds, copies = 0.0, []
+    for k in range(samples):
+        seconds += _timed(fn, (k + 1) * steps // samples - k * steps // samples, device)
+        copies.append([t.clone() for t in state])
+    return seconds, copies
+
+
+def env_physics(env, steps: int, states: list[list[torch.Tensor]]) -> float:
     """Physics steps/s of the env's physics alone (``env._simulate``: decimation x [actuator + MuJoCo Warp step]),
-    as a CUDA graph on CUDA, from the simulator's state now: every call first restores that state, so that
-    each one simulates a control step of the worlds as the env step reaches them (a robot left to itself
-    would collapse, and lying bodies cost the solver and the heightfield collision more than walking ones
-    do); the restore alone is timed and subtracted. The simulator is left in that state; an actuator's own
-    state (a network's history, a motor model's lag) goes on from the calls, which changes what it computes,
-    not the work."""
-    sim, dev = env.sim, env.device
-    live = [t for t in (wp.to_torch(getattr(sim.d, name)) for name in STATE_FIELDS) if t.numel()]  # those the model has
-    saved = [t.clone() for t in live]
+    as a CUDA graph on CUDA, from ``states`` of the simulator (``simulator_state`` copies), taken in turn: every
+    call first restores the next one, so that the calls simulate control steps of the worlds as the env stage
+    went through them (robots standing, walking, falling and reset; a robot left to itself would collapse, and
+    lying bodies cost the solver and the heightfield collision more than walking ones do). The restores alone
+    are timed and subtracted. The simulator is left in the last state; an actuator's own state (a network's
+    history, a motor model's lag) goes on from the calls, which changes what it computes, not the work."""
+    live = simulator_state(env)
+    stacked = [torch.stack(copies) for copies in zip(*states, strict=True)]  # per field: [states, ...]
+    turn = torch.zeros(1, dtype=torch.long, device=env.device)  # on the device: a graph replay advances it
 
     def restore():
-        for target, source in zip(live, saved, strict=True):
-            target.copy_(source)
+        for target, source in zip(live, stacked, strict=True):
+            target.copy_(source.index_select(0, turn)[0])
+        turn.add_(1).remainder_(len(states))
 
     def control_step():
         restore()
         env._simulate()
 
-    physics = CapturedStage(control_step, "the env's physics", None, dev, sim.wp_device, enabled=True)
-    restoring = CapturedStage(restore, "the state restore", None, dev, sim.wp_device, enabled=True)
+    physics = CapturedStage(control_step, "the env's physics", None, env.device, env.sim.wp_device, enabled=True)
+    restoring = CapturedStage(restore, "the state restore", None, env.device, env.sim.wp_device, enabled=True)
+    seconds = []
     for stage in (physics, restoring):
         stage()  # eager: compiles the kernels
         stage()  # captures, on CUDA
-    physics_s = _timed(physics, steps, dev) - _timed(restoring, steps, dev)  # the restores leave the state
-    return env.num_envs * env.cfg.control.decimation * steps / max(physics_s, 1e-9)
+        turn.zero_()
+        seconds.append(_timed(stage, steps, env.device))
+    turn.fill_(len(states) - 1)
+    restore()
+    return env.num_envs * env.cfg.control.decimation * steps / max(seconds[0] - seconds[1], 1e-9)
 
 
 def kernel_time_split(fn, steps: int, prefix: str = "") -> dict:
@@ -169,8 +192,9 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
     # Bytes the env holds: warp's pool (Model, Data) plus torch's allocations (env buffers, the step graph).
     env_bytes = (wp.get_mempool_used_mem_current(device) - warp_before
                  + torch.cuda.memory_allocated(dev) - torch_before) if cuda else 0
-    env_step_s = _timed(random_step, steps, dev) / steps
-    physics = env_physics(env, steps)  # from the state these steps left
+    env_step_s, states = timed_sampling_states(random_step, steps, dev, simulator_state(env), SAMPLED_STATES)
+    env_step_s /= steps
+    physics = env_physics(env, steps, states)  # from states these steps went through
     result = {
         "task": task, "num_envs": num_envs, "decimation": decimation, "overrides": list(overrides),
         "physics_steps_per_s": physics, "ceiling_env_steps_per_s": physics / decimation,
