@@ -359,3 +359,31 @@ def test_play_finds_the_config_file_a_run_was_trained_with(tmp_path):
     config_file.rename(tmp_path / "moved.py")
     line = one_error_line(run_script(*play))
     assert "unknown task 'my_robot'" in line and str(config_file) in line and "--config_file" in line, line
+
+
+# ------------------------------------------------------------------------------------------------
+# replaying a run whose training config differs
+def test_a_replay_names_the_env_config_values_its_run_was_trained_with_and_does_not_have(walk_run, tmp_path,
+                                                                                          capsys):
+    """A run trained with --set sim.dt=0.01 (or with a config edited since) and replayed without it: one note
+    names the value and the --set that replays it as trained. The world count, the replay's own --set, and a
+    run replayed as trained give none."""
+    from legged_lab.runs.trained import config_differences, note_config_differences
+
+    cpu = TaskOptions(device="cpu")
+    assert config_differences(walk_run, "anymal_flat", cpu) == {}  # replayed as trained (2 worlds against 64)
+    run = copy_run(walk_run, tmp_path)
+    saved = json.loads((run / "env_cfg.json").read_text())
+    saved["sim"]["dt"], saved["control"]["decimation"] = 0.01, 2
+    (run / "env_cfg.json").write_text(json.dumps(saved))
+    assert config_differences(run, "anymal_flat", cpu) == {"control.decimation": (2, 4), "sim.dt": (0.01, 0.005)}
+    assert config_differences(run, "anymal_flat", TaskOptions(device="cpu", overrides=("sim.dt=0.02",))) == {
+        "control.decimation": (2, 4)}
+    note_config_differences(run, "anymal_flat", cpu)
+    (line,) = capsys.readouterr().out.splitlines()
+    assert "was trained with control.decimation=2 (now 4), sim.dt=0.01 (now 0.005)" in line, line
+    assert line.endswith("(add --set control.decimation=2 --set sim.dt=0.01 to replay it as trained)"), line
+    options = TaskOptions(device="cpu", overrides=("control.decimation=2", "sim.dt=0.01"))
+    assert config_differences(run, "anymal_flat", options) == {}  # the flags it suggests replay it as trained
+    (run / "env_cfg.json").unlink()
+    assert config_differences(run, "anymal_flat", cpu) == {}

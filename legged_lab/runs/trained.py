@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import shlex
 from collections.abc import Callable
 from pathlib import Path
 
@@ -11,6 +12,10 @@ from legged_lab import task_registry
 from legged_lab.runs.folders import RunError, experiment_dir, get_load_path, load_task_file_of_run
 from legged_lab.runs.runner import make_runner
 from legged_lab.task_registry import TaskOptions
+from legged_lab.utils.config import class_to_dict, overridden_keys
+
+NOTED_DIFFERENCES = 6  # config values a replay's note names at most
+ABSENT = "(absent)"  # a config key that one of the two configs lacks
 
 
 @dataclasses.dataclass
@@ -57,6 +62,7 @@ def load_trained(task: str, options: TaskOptions, prepare_env_cfg: Callable | No
         if trained_for and trained_for != name:
             raise RunError(f"run {path.parent} was trained for task '{trained_for}', not '{name}'; "
                            f"pass --task={trained_for}")
+    note_config_differences(path.parent, task, options)
     if prepare_env_cfg is not None:
         prepare_env_cfg(env_cfg)
     env, _ = task_registry.make_env(task, options, env_cfg=env_cfg, seed=train_cfg.seed)
@@ -65,3 +71,45 @@ def load_trained(task: str, options: TaskOptions, prepare_env_cfg: Callable | No
     policy = runner.get_inference_policy(str(env.device))
     print(f"loaded {path}")
     return TrainedPolicy(env, runner, policy, path)
+
+
+def _leaves(tree: dict, prefix: str = "") -> dict:
+    out = {}
+    for key, value in tree.items():
+        if isinstance(value, dict) and value:
+            out.update(_leaves(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def config_differences(run_dir: Path, task: str, options: TaskOptions) -> dict[str, tuple]:
+    """The env config values a run was trained with (its env_cfg.json) that the task's training config, with
+    ``options``, no longer has: {dotted key: (trained, now)}. Left out: the world count, and what ``options``
+    override (set on purpose). A run without env_cfg.json has none."""
+    saved_file = run_dir / "env_cfg.json"
+    try:
+        saved = _leaves(json.loads(saved_file.read_text()))
+    except (OSError, ValueError, AttributeError):
+        return {}  # no record to compare with
+    env_cfg, _ = task_registry.get_cfgs(task, options)
+    now = _leaves(json.loads(json.dumps(class_to_dict(env_cfg), default=str)))  # as the run wrote its own
+    chosen = overridden_keys(list(options.overrides)) | {"env.num_envs", "env.num_envs_cpu"}
+    return {key: (saved.get(key, ABSENT), now.get(key, ABSENT)) for key in sorted(saved.keys() | now.keys())
+            if saved.get(key, ABSENT) != now.get(key, ABSENT)
+            and not any(key == c or key.startswith(c + ".") for c in chosen)}
+
+
+def note_config_differences(run_dir: Path, task: str, options: TaskOptions) -> None:
+    """One line when the run was trained with env config values that this replay does not have (a ``--set`` of
+    its training, or a config edited since): which, and the ``--set`` that replays it as trained."""
+    differences = config_differences(run_dir, task, options)
+    if not differences:
+        return
+    shown = list(differences.items())[:NOTED_DIFFERENCES]
+    more = f" and {len(differences) - len(shown)} more" if len(differences) > len(shown) else ""
+    trained = ", ".join(f"{key}={old!r} (now {new!r})" for key, (old, new) in shown)
+    flags = " ".join(f"--set {shlex.quote(f'{key}={old!r}')}" for key, (old, new) in shown
+                     if ABSENT not in (old, new))  # a key that one side lacks cannot be set
+    how = f" (add {flags} to replay it as trained)" if flags else ""
+    print(f"note: run {run_dir.name} was trained with {trained}{more}; replaying with this config's values{how}")
