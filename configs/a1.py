@@ -59,7 +59,7 @@ class A1RoughCfgPPO(LeggedRobotCfgPPO):
 
     class algorithm(LeggedRobotCfgPPO.algorithm):
         entropy_coef = 0.01  # legged_gym's A1 value (the base's too)
-        capture_update = True  # CUDA: one graph replay per mini-batch step: 240 -> 290 k steps/s (docs/performance.md)
+        capture_update = True  # CUDA: graph-replayed update: a1 240 -> 290 k steps/s (docs/performance.md)
 
 
 register("a1", LeggedRobot, A1RoughCfg, A1RoughCfgPPO, aliases=("a1_rough",))

@@ -82,7 +82,7 @@ class CassieRoughCfgPPO(LeggedRobotCfgPPO):
 
     class algorithm(LeggedRobotCfgPPO.algorithm):
         entropy_coef = 0.01  # legged_gym's Cassie value (the base's too)
-        capture_update = True  # CUDA: one graph replay per mini-batch step: 210 -> 243 k steps/s (docs/performance.md)
+        capture_update = True  # CUDA: graph-replayed update: cassie 210 -> 243 k steps/s (docs/performance.md)
 
 
 register("cassie", Cassie, CassieRoughCfg, CassieRoughCfgPPO, aliases=("cassie_rough",))
