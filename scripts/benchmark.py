@@ -29,7 +29,6 @@ from __future__ import annotations
 import argparse
 import gc
 import json
-import subprocess
 import time
 from datetime import datetime
 from pathlib import Path
@@ -42,7 +41,7 @@ from legged_lab.runs.runner import make_runner
 from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import ArgumentParser, positive_int, run_or_exit
 from legged_lab.utils.cuda_graph import CapturedStage
-from legged_lab.utils.hardware import card_name, package_versions
+from legged_lab.utils.hardware import card_name, package_versions, source_commit
 from legged_lab.utils.plots import pyplot
 from legged_lab.utils.validation import check_device
 
@@ -313,8 +312,7 @@ def run(args) -> None:
     slug = card.replace(" ", "_").replace("/", "_")
     label = "_ab" if args.set or stages != STAGES else ""
     json_path = out / f"{stamp}_{slug}{label}.json"
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                            cwd=Path(__file__).resolve().parent).stdout.strip() or "unknown"
+    commit = source_commit()
     results = []
     payload = {
         "date": stamp, "card": card, "device": device, "commit": commit,

@@ -18,7 +18,7 @@ The set-up time is the one train.py prints (from the start of the env build to t
 imports and start-up (Python, torch, Warp, MuJoCo Warp; train.py prints both), with train.py's breakdowns of
 the set-up (robot, simulator, first reset, runner) and, on CUDA, of the first iteration's one-off work (the
 first eager runs, which load or compile Warp's kernels, and the CUDA-graph captures). The JSON (--out) holds every
-seed's numbers, the card, the package versions and the commands; a PNG beside it plots every seed's measure
+seed's numbers, the card, the commit, the package versions and the commands; a PNG beside it plots every seed's measure
 against the seconds since its command, with the thresholds.
 """
 
@@ -37,7 +37,7 @@ from legged_lab.runs.time_to_walk import evaluated_crossings, first_crossings, p
 from legged_lab.task_registry import TaskOptions, default_device
 from legged_lab.utils.cli import ArgumentParser, fail, finite_float, non_negative_int, positive_int, run_or_exit
 from legged_lab.utils.config import ConfigError
-from legged_lab.utils.hardware import card_name, package_versions
+from legged_lab.utils.hardware import card_name, package_versions, source_commit
 from legged_lab.utils.startup import parse_phases
 from legged_lab.utils.validation import check_device
 
@@ -148,13 +148,14 @@ def main(argv=None) -> None:
         extra += ["--set", item]
 
     out = args.out or args.log_root / "benchmarks" / f"time_to_walk_{args.task}.json"
-    device_name = card_name(args.device or default_device())
+    device_name, commit = card_name(args.device or default_device()), source_commit()
     results = []
     for seed in args.seeds:
         print(f"seed {seed}: python scripts/train.py --task={args.task} --headless --seed {seed}", flush=True)
         results.append(run_seed(args.task, seed, extra, args.log_root, judge))
         out.parent.mkdir(parents=True, exist_ok=True)  # after each seed: a later seed's failure keeps them
-        out.write_text(json.dumps({"task": args.task, "card": device_name, "versions": package_versions(),
+        out.write_text(json.dumps({"task": args.task, "card": device_name, "commit": commit,
+                                   "versions": package_versions(),
                                    "measure": "tracking_lin_vel" if measure is None else measure[0],
                                    "thresholds": thresholds, "seeds": results}, indent=2))
 

@@ -419,3 +419,29 @@ def test_plot_training_plots_and_summarizes_a_run_and_names_a_mistyped_tag(train
     other_fps = other_fps[other_fps[0] == TAGS["fps"]]
     out = run_script("plot_training.py", str(trained_run), "-o", str(tmp_path / "y.png"), "--tags", other_fps)
     assert f"{other_fps} (last)" in out.stdout and "note:" not in out.stdout
+
+
+def test_results_record_the_commit_and_whether_tracked_files_differ_from_it(tmp_path):
+    """Result files name the commit they were measured at, marked -dirty when a tracked file was changed, and
+    "unknown" outside a git checkout (an installed wheel)."""
+    import subprocess
+
+    from legged_lab.utils.hardware import source_commit
+
+    repo = tmp_path / "repo"
+    (repo / "pkg").mkdir(parents=True)
+    (repo / "pkg" / "code.py").write_text("x = 1\n")
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t", "-C", str(repo)]
+    subprocess.run([*git, "init", "-q"], check=True)
+    subprocess.run([*git, "add", "."], check=True)
+    subprocess.run([*git, "commit", "-q", "-m", "c"], check=True)
+    head = subprocess.run([*git, "rev-parse", "--short=7", "HEAD"], capture_output=True, text=True,
+                          check=True).stdout.strip()
+    assert source_commit(repo / "pkg") == head
+    (repo / "untracked.txt").write_text("results\n")  # results written beside the code change nothing
+    assert source_commit(repo / "pkg") == head
+    (repo / "pkg" / "code.py").write_text("x = 2\n")
+    assert source_commit(repo / "pkg") == f"{head}-dirty"
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    assert source_commit(outside) == "unknown"
