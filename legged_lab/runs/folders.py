@@ -99,18 +99,23 @@ def get_load_path(root: Path, load_run: str = "-1", checkpoint: int = -1) -> Pat
     return path
 
 
+def config_record(cfg) -> dict:
+    """A config as a run's env_cfg.json and train_cfg.json record it: plain JSON values, others as their str."""
+    return json.loads(json.dumps(class_to_dict(cfg), default=str))
+
+
 def save_configs(log_dir: Path, task: str, env_cfg, train_cfg, device: str, resumed_from: Path | None = None) -> None:
     """The resolved configs of a run, with its task, the user's config file that registered it, its device (the
     CUDA-only switches do nothing on a CPU) and the checkpoint it resumed from."""
     log_dir.mkdir(parents=True, exist_ok=True)
-    (log_dir / "env_cfg.json").write_text(json.dumps(class_to_dict(env_cfg), indent=2, default=str))
-    train = class_to_dict(train_cfg)
+    (log_dir / "env_cfg.json").write_text(json.dumps(config_record(env_cfg), indent=2))
+    train = config_record(train_cfg)
     train["task"] = task
     config_file = task_registry.get_task(task).config_file
     train["config_file"] = str(config_file) if config_file else None
     train["device"] = device
     train["resumed_from"] = str(resumed_from.absolute()) if resumed_from else None
-    (log_dir / "train_cfg.json").write_text(json.dumps(train, indent=2, default=str))
+    (log_dir / "train_cfg.json").write_text(json.dumps(train, indent=2))
 
 
 def load_task_file_of_run(task: str, options: TaskOptions) -> None:

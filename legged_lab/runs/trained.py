@@ -9,10 +9,10 @@ from collections.abc import Callable
 from pathlib import Path
 
 from legged_lab import task_registry
-from legged_lab.runs.folders import RunError, experiment_dir, get_load_path, load_task_file_of_run
+from legged_lab.runs.folders import RunError, config_record, experiment_dir, get_load_path, load_task_file_of_run
 from legged_lab.runs.runner import make_runner
 from legged_lab.task_registry import TaskOptions
-from legged_lab.utils.config import class_to_dict, overridden_keys
+from legged_lab.utils.config import leaf_values, overridden_keys
 
 NOTED_DIFFERENCES = 6  # config values a replay's note names at most
 ABSENT = "(absent)"  # a config key that one of the two configs lacks
@@ -73,27 +73,17 @@ def load_trained(task: str, options: TaskOptions, prepare_env_cfg: Callable | No
     return TrainedPolicy(env, runner, policy, path)
 
 
-def _leaves(tree: dict, prefix: str = "") -> dict:
-    out = {}
-    for key, value in tree.items():
-        if isinstance(value, dict) and value:
-            out.update(_leaves(value, f"{prefix}{key}."))
-        else:
-            out[f"{prefix}{key}"] = value
-    return out
-
-
 def config_differences(run_dir: Path, task: str, options: TaskOptions) -> dict[str, tuple]:
     """The env config values a run was trained with (its env_cfg.json) that the task's training config, with
     ``options``, no longer has: {dotted key: (trained, now)}. Left out: the world count, and what ``options``
     override (set on purpose). A run without env_cfg.json has none."""
     saved_file = run_dir / "env_cfg.json"
     try:
-        saved = _leaves(json.loads(saved_file.read_text()))
+        saved = leaf_values(json.loads(saved_file.read_text()))
     except (OSError, ValueError, AttributeError):
         return {}  # no record to compare with
     env_cfg, _ = task_registry.get_cfgs(task, options)
-    now = _leaves(json.loads(json.dumps(class_to_dict(env_cfg), default=str)))  # as the run wrote its own
+    now = leaf_values(config_record(env_cfg))  # as the run wrote its own
     chosen = overridden_keys(list(options.overrides)) | {"env.num_envs", "env.num_envs_cpu"}
     return {key: (saved.get(key, ABSENT), now.get(key, ABSENT)) for key in sorted(saved.keys() | now.keys())
             if saved.get(key, ABSENT) != now.get(key, ABSENT)

@@ -93,17 +93,22 @@ def update_from_dict(obj: Any, data: dict) -> None:
             setattr(obj, key, value)
 
 
-def all_paths(obj: Any, prefix: str = "") -> list[str]:
-    """Every dotted path to a leaf value (dict entries count as leaves' parents)."""
-    paths = []
+def leaf_values(obj: Any, prefix: str = "") -> dict[str, Any]:
+    """Every leaf value by its dotted path (dict entries count as leaves' parents), of a config or plain dicts."""
+    values = {}
     items = obj.items() if isinstance(obj, dict) else _fields(obj).items()
     for key, value in items:
         path = f"{prefix}{key}"
         if _is_section(value) or isinstance(value, dict):
-            paths.extend(all_paths(value, path + "."))
+            values.update(leaf_values(value, path + "."))
         else:
-            paths.append(path)
-    return paths
+            values[path] = value
+    return values
+
+
+def all_paths(obj: Any, prefix: str = "") -> list[str]:
+    """Every dotted path to a leaf value (dict entries count as leaves' parents)."""
+    return list(leaf_values(obj, prefix))
 
 
 def parse_value(text: str) -> Any:
