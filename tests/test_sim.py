@@ -215,6 +215,19 @@ def test_time_out_at_max_episode_length(clean_anymal):
     assert float(env._reward_termination()[0]) == 0.0
 
 
+def test_time_out_reads_the_episode_length_buffer_that_replaced_the_first(make_anymal):
+    """rsl-rl's learn() assigns env.episode_length_buf a new tensor (random initial lengths); the terminations,
+    one warp kernel over views made once, follow it."""
+    env = make_anymal(2)
+    env.check_termination()
+    env.episode_length_buf = torch.tensor([0, env.max_episode_length])
+    env.check_termination()
+    assert env.time_out_buf.tolist() == [False, True]
+    env.episode_length_buf = torch.tensor([env.max_episode_length, 0])
+    env.check_termination()
+    assert env.time_out_buf.tolist() == [True, False]
+
+
 def test_step_reports_time_outs(clean_anymal):
     env = clean_anymal
     env.episode_length_buf[:] = torch.tensor([env.max_episode_length, 10, 10, 10])

@@ -1,4 +1,4 @@
-"""Batched rotation helpers in torch. Quaternions are (w, x, y, z), MuJoCo's order."""
+"""Batched tensor helpers in torch: rotations (quaternions are (w, x, y, z), MuJoCo's order) and masked writes."""
 
 from __future__ import annotations
 
@@ -58,3 +58,9 @@ def random_quat(n: int, device, generator: torch.Generator | None = None) -> tor
 
 def wrap_to_pi(angles: torch.Tensor) -> torch.Tensor:
     return torch.remainder(angles + torch.pi, 2.0 * torch.pi) - torch.pi
+
+
+def where_into(mask: torch.Tensor, value: torch.Tensor, dst: torch.Tensor) -> None:
+    """``dst[:] = torch.where(mask, value, dst)`` in one kernel instead of two (a where, then a copy): the masked
+    resets run every step of a captured env step, where each small kernel costs a few microseconds."""
+    torch.where(mask, value, dst, out=dst)

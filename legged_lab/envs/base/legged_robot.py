@@ -28,6 +28,7 @@ from tensordict import TensorDict
 from legged_lab.actuators import CONTROL_TYPES, JointDrive, make_actuator
 from legged_lab.algorithms.rsl_rl_compat import VecEnv
 from legged_lab.envs.base.legged_robot_config import ENV_RULES, LeggedRobotCfg
+from legged_lab.envs.base.state_kernels import BaseFrame, Terminations
 from legged_lab.envs.base.terms import (
     OBS_PREFIX,
     REWARD_PREFIX,
@@ -46,7 +47,7 @@ from legged_lab.sim.simulator import Simulator
 from legged_lab.terrains import HeightLookup
 from legged_lab.utils.config import ConfigError, choice, class_to_dict
 from legged_lab.utils.cuda_graph import CapturedStage
-from legged_lab.utils.math import quat_rotate, quat_rotate_inverse, random_quat, wrap_to_pi, yaw_from_quat
+from legged_lab.utils.math import quat_rotate, random_quat, where_into, wrap_to_pi, yaw_from_quat
 from legged_lab.utils.startup import STARTUP
 from legged_lab.utils.validation import check_device, check_values
 
@@ -228,13 +229,13 @@ class LeggedRobot(VecEnv):
         self.forward_vec = torch.tensor([1.0, 0.0, 0.0], device=dev).repeat(n, 1)
         self.base_quat = self.root_quat.clone()
         self.base_ang_vel = torch.zeros(n, 3, device=dev)
-        # Base linear velocity and gravity are rotated into the base frame together: (world, base) pairs.
-        self._world_vectors = torch.zeros(n, 2, 3, device=dev)
-        self._world_vectors[:, 1, 2] = -1.0
-        self.gravity_vec = self._world_vectors[:, 1]
-        self._base_vectors = torch.zeros(n, 2, 3, device=dev)
-        self.base_lin_vel = self._base_vectors[:, 0]
-        self.projected_gravity = self._base_vectors[:, 1]
+        self.gravity_vec = torch.zeros(n, 3, device=dev)
+        self.gravity_vec[:, 2] = -1.0
+        self.base_lin_vel = torch.zeros(n, 3, device=dev)
+        self.projected_gravity = torch.zeros(n, 3, device=dev)
+        self._base_frame = BaseFrame(self.root_quat, self.root_lin_vel_w, self.root_ang_vel_b, self.gravity_vec,
+                                     self.base_quat, self.base_lin_vel, self.projected_gravity, self.base_ang_vel,
+                                     sim.wp_device)
         self._refresh_base_state()
 
         self.actions = torch.zeros(n, self.num_actions, device=dev)
@@ -259,6 +260,9 @@ class LeggedRobot(VecEnv):
         self.friction_coeffs = torch.full((n, 1), self.cfg.terrain.static_friction, device=dev)
         self.added_mass = torch.zeros(n, 1, device=dev)
         self.extras: dict = {"log": {}, "time_outs": self.time_out_buf}
+        self._terminations = Terminations(
+            sim.qpos, sim.qvel, sim.deepest_penetration(), self.contact_forces, self.termination_contact_indices,
+            self.unstable, self.time_out_buf, self.reset_buf, self.unstable_resets, sim.wp_device)
         self._init_terrain_buffers()
 
     def _init_terrain_buffers(self) -> None:
@@ -466,10 +470,8 @@ class LeggedRobot(VecEnv):
     # ---------------------------------------------------------------------------------------------
     # step internals
     def _refresh_base_state(self) -> None:
-        self.base_quat[:] = self.root_quat
-        self._world_vectors[:, 0] = self.root_lin_vel_w
-        self._base_vectors[:] = quat_rotate_inverse(self.base_quat.unsqueeze(1), self._world_vectors)
-        self.base_ang_vel[:] = self.root_ang_vel_b
+        """base_quat, base_lin_vel, projected_gravity and base_ang_vel from the root state (one warp kernel)."""
+        self._base_frame()
 
     def _host_step(self) -> None:
         """The host's part of a step: counters, pushes at their interval, periodic checks."""
@@ -508,27 +510,21 @@ class LeggedRobot(VecEnv):
         new = torch.addcmul(self._command_low, torch.rand_like(self.commands), self._command_span)
         xy = new[:, :2]
         xy *= (torch.linalg.vector_norm(xy, dim=1, keepdim=True) >= self.cfg.commands.small_command_threshold)
-        self.commands[:] = torch.where(mask.unsqueeze(1), new, self.commands)
+        where_into(mask.unsqueeze(1), new, self.commands)
 
     def _push_robots(self) -> None:
         v = self.cfg.domain_rand.max_push_vel_xy
         self.root_lin_vel_w[:, 0:2] = torch.empty(self.num_envs, 2, device=self.device).uniform_(-v, v)
 
     def check_termination(self) -> None:
-        if len(self.termination_contact_indices):
-            forces = self.contact_forces[:, self.termination_contact_indices, :]
-            contact = torch.any(torch.norm(forces, dim=-1) > 1.0, dim=1)
-        else:
-            contact = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
-        # An unstable world (non-finite state, absurd speed or penetration) ends its episode and is reset below.
-        # (NaN fails "<", so the speed test also catches non-finite velocities.)
+        """reset_buf: a force over 1 N on a body of asset.terminate_after_contacts_on, the episode's time-out, or
+        an unstable world (a non-finite position, a speed over sim.unstable_speed or a penetration deeper than
+        sim.unstable_penetration), which ends its episode without a time-out and is counted in unstable_resets.
+        One warp kernel (state_kernels.Terminations)."""
+        self.sim.deepest_penetration()
         bounds = self.cfg.sim
-        stable = torch.isfinite(self.sim.qpos).all(dim=1) & (self.sim.qvel.abs() < bounds.unstable_speed).all(dim=1)
-        stable &= self.sim.deepest_penetration() < bounds.unstable_penetration
-        self.unstable[:] = ~stable
-        self.unstable_resets += self.unstable.sum()
-        self.time_out_buf[:] = (self.episode_length_buf >= self.max_episode_length) & ~self.unstable
-        self.reset_buf[:] = contact | self.time_out_buf | self.unstable
+        self._terminations(self.episode_length_buf, self.max_episode_length, bounds.unstable_speed,
+                           bounds.unstable_penetration)
 
     def compute_reward(self) -> None:
         """Scaled terms into step_reward_matrix, their sum into rew_buf, and into the episode sums."""
@@ -573,7 +569,7 @@ class LeggedRobot(VecEnv):
 
     def _update_logs(self, mask: torch.Tensor) -> None:
         col = mask.unsqueeze(1)
-        self.last_episode_sum_matrix[:] = torch.where(col, self.episode_sum_matrix, self.last_episode_sum_matrix)
+        where_into(col, self.episode_sum_matrix, self.last_episode_sum_matrix)
         # legged_gym logs mean(episode_sums[reset envs]) / episode length in s, and keeps the last step's
         # value when no env resets. Done with a masked sum, so no host sync is needed to find the envs.
         ended = mask.sum()
@@ -599,8 +595,8 @@ class LeggedRobot(VecEnv):
             pos += torch.empty_like(pos).uniform_(-s.joint_pos_noise, s.joint_pos_noise)
         vel = torch.empty(n, self.num_dof, device=dev).uniform_(*s.joint_vel_range)
         col = mask.unsqueeze(1)
-        self.dof_pos[:] = torch.where(col, pos, self.dof_pos)
-        self.dof_vel[:] = torch.where(col, vel, self.dof_vel)
+        where_into(col, pos, self.dof_pos)
+        where_into(col, vel, self.dof_vel)
 
     def _reset_root_states(self, mask: torch.Tensor) -> None:
         if not self.floating_base:
@@ -616,10 +612,10 @@ class LeggedRobot(VecEnv):
         lo, hi = s.base_vel_range
         lin = self.init_lin_vel + torch.empty(n, 3, device=dev).uniform_(lo, hi)
         ang = self.init_ang_vel + torch.empty(n, 3, device=dev).uniform_(lo, hi)
-        self.root_pos[:] = torch.where(col, pos, self.root_pos)
-        self.root_quat[:] = torch.where(col, quat, self.root_quat)
-        self.root_lin_vel_w[:] = torch.where(col, lin, self.root_lin_vel_w)
-        self.root_ang_vel_b[:] = torch.where(col, ang, self.root_ang_vel_b)
+        where_into(col, pos, self.root_pos)
+        where_into(col, quat, self.root_quat)
+        where_into(col, lin, self.root_lin_vel_w)
+        where_into(col, ang, self.root_ang_vel_b)
 
     def _update_terrain_curriculum(self, mask: torch.Tensor) -> None:
         """legged_gym's terrain curriculum for the worlds in ``mask``: up a level after walking out of

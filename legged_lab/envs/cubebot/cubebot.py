@@ -14,7 +14,7 @@ import torch
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.envs.base.terms import observation
 from legged_lab.utils.config import ConfigError
-from legged_lab.utils.math import quat_mul_matrix, quat_rotate
+from legged_lab.utils.math import quat_mul_matrix, quat_rotate, where_into
 from legged_lab.utils.validation import FRACTION, NON_NEGATIVE, one_of
 
 
@@ -56,7 +56,7 @@ class CubeBot(LeggedRobot):
         if share > 0.0:  # some resets start on the corner pose instead (reference-state initialization)
             on_corner = mask & (torch.rand(self.num_envs, device=self.device) < share)
             tilt = torch.randn(self.num_envs, 3, device=self.device) * self._tilt_std
-            self.root_quat[:] = torch.where(on_corner.unsqueeze(1), self._corner_quat(tilt), self.root_quat)
+            where_into(on_corner.unsqueeze(1), self._corner_quat(tilt), self.root_quat)
         self._rest_on_floor(mask, self.cfg.init_state.drop_height)
 
     def _rest_on_floor(self, mask: torch.Tensor, gap: float) -> None:
@@ -65,7 +65,7 @@ class CubeBot(LeggedRobot):
         lowest = quat_rotate(quat.unsqueeze(1).expand(-1, len(self.corner_offsets), 4),
                              self.corner_offsets.unsqueeze(0).expand(self.num_envs, -1, 3))[..., 2].min(dim=1).values
         z = -lowest + self.bumper_radius + gap
-        self.root_pos[:, 2] = torch.where(mask, z, self.root_pos[:, 2])
+        where_into(mask, z, self.root_pos[:, 2])
 
     def _quat_corner_up(self) -> torch.Tensor:
         """The orientation with corner 0 straight above the opposite corner (computed once: no host reads
