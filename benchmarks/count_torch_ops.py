@@ -1,5 +1,5 @@
-"""Count the torch operations one env.step, and one PPO mini-batch step, issue besides the physics
-graph (CPU, no GPU needed).
+"""Count the torch operations (and warp kernels) one env.step, and one PPO mini-batch step, issue besides the
+physics (CPU, no GPU needed).
 
     python benchmarks/count_torch_ops.py anymal_flat cubebot
 
@@ -13,6 +13,7 @@ from __future__ import annotations
 import collections
 
 import torch
+import warp as wp
 from torch.profiler import ProfilerActivity, profile, record_function
 
 from legged_lab import task_registry
@@ -24,9 +25,10 @@ PHASES = ("_refresh_base_state", "_post_physics_step_callback", "check_terminati
           "compute_observations", "_update_logs")
 
 
-def count(task: str, steps: int = 10) -> tuple[collections.Counter, collections.Counter]:
+def count(task: str, steps: int = 10) -> tuple[collections.Counter, collections.Counter, collections.Counter]:
     """Top-level aten ops per env.step (physics left out), as a CUDA step runs them: the masked reset every
-    step. Returns (ops by name, ops by phase of the step)."""
+    step. Returns (ops by name, ops by phase of the step, warp kernels by name: the env's own and MuJoCo Warp's
+    outside its physics step, the actuator's marked as such)."""
     env_cfg, _ = task_registry.get_cfgs(task)
     env_cfg.env.num_envs = 64
     env, _ = task_registry.make_env(task, env_cfg=env_cfg)
@@ -44,9 +46,27 @@ def count(task: str, steps: int = 10) -> tuple[collections.Counter, collections.
             with record_function(f"phase::{_phase}"):
                 return _method(*args, **kwargs)
         setattr(env, phase, labelled)
-    with profile(activities=[ProfilerActivity.CPU]) as prof:
-        for _ in range(steps):
-            env.step(actions)
+    launches, in_actuator = collections.Counter(), [False]
+    launch, apply = wp.launch, env.actuator.apply
+
+    def counted_launch(kernel, *args, **kwargs):
+        launches[("actuator: " if in_actuator[0] else "") + getattr(kernel, "key", str(kernel))] += 1
+        return launch(kernel, *args, **kwargs)
+
+    def actuator_apply(*args, **kwargs):
+        in_actuator[0] = True
+        try:
+            return apply(*args, **kwargs)
+        finally:
+            in_actuator[0] = False
+
+    wp.launch, env.actuator.apply = counted_launch, actuator_apply
+    try:
+        with profile(activities=[ProfilerActivity.CPU]) as prof:
+            for _ in range(steps):
+                env.step(actions)
+    finally:
+        wp.launch = launch
     ops, phases = collections.Counter(), collections.Counter()
     for event in prof.events():
         if not event.name.startswith("aten::") or (event.cpu_parent and event.cpu_parent.name.startswith("aten::")):
@@ -57,7 +77,7 @@ def count(task: str, steps: int = 10) -> tuple[collections.Counter, collections.
             parent = parent.cpu_parent
         phases[parent.name[len("phase::"):] if parent else "other (actions, targets, checks, outputs)"] += 1
     per_step = lambda counter: collections.Counter({k: v / steps for k, v in counter.items()})  # noqa: E731
-    return per_step(ops), per_step(phases)
+    return per_step(ops), per_step(phases), per_step(launches)
 
 
 def count_update(task: str) -> tuple[collections.Counter, int]:
@@ -85,7 +105,7 @@ def count_update(task: str) -> tuple[collections.Counter, int]:
 
 
 def report(task: str) -> None:
-    ops, phases = count(task)
+    ops, phases, launches = count(task)
     views = sum(v for k, v in ops.items() if k in ("aten::slice", "aten::select", "aten::view", "aten::expand",
                                                       "aten::unsqueeze", "aten::alias", "aten::as_strided"))
     print(f"{task}: {sum(ops.values()):.0f} top-level aten ops per env.step, {views:.0f} of them views")
@@ -94,6 +114,11 @@ def report(task: str) -> None:
     print("  by phase of the step:")
     for name, n in phases.most_common():
         print(f"    {name:42s} {n:.0f}")
+    actuator = sum(v for k, v in launches.items() if k.startswith("actuator: "))
+    print(f"{task}: {sum(launches.values()):.0f} warp kernels per env.step besides MuJoCo Warp's physics steps, "
+          f"{actuator:.0f} of them the actuator's (the physics ceiling includes those)")
+    for name, n in launches.most_common():
+        print(f"  {name:58s} {n:.0f}")
     ops, steps = count_update(task)
     print(f"{task}: {sum(ops.values()):.0f} top-level aten ops per PPO mini-batch step (eager), "
           f"{steps} such steps per update")
