@@ -418,3 +418,15 @@ def test_an_empty_kernel_cache_is_announced_once(tmp_path, monkeypatch, capsys):
     (tmp_path / "cache" / "wp_module_abc").mkdir()  # a filled cache: nothing to say
     simulator.announce_compiling()
     assert capsys.readouterr().out == ""
+
+
+def test_the_step_outside_the_physics_is_counted_op_by_op_with_its_warp_kernels():
+    """benchmarks/count_torch_ops.py: one env step of anymal_flat runs the base frame twice (after the physics and
+    after the resets) and the terminations once, each as one warp kernel, the actuator once per substep, and no
+    torch op of the physics; the reward terms and resets are torch."""
+    ops, phases, launches = load_benchmark("count_torch_ops").count("anymal_flat", steps=2)
+    assert launches["_base_frame_kernel"] == 2 and launches["_termination_kernel"] == 1
+    assert launches["actuator: _joint_torque_kernel"] == 4  # decimation 4
+    assert phases["_refresh_base_state"] == 0 and phases["check_termination"] <= 1  # (zeroing the deepest contact)
+    assert phases["compute_reward"] > 20 and phases["reset_idx"] > 10
+    assert sum(ops.values()) == sum(phases.values())
