@@ -17,7 +17,8 @@ import torch
 from legged_lab import task_registry
 from legged_lab.envs.cubebot.corner_balance import CornerBalancePD
 from legged_lab.envs.cubebot.cubebot import CubeBot
-from legged_lab.runs.evaluation import evaluate_policy
+from legged_lab.runs.evaluation import episode_quantities, evaluate_policy
+from legged_lab.utils.config import ConfigError
 from legged_lab.utils.math import quat_rotate
 
 HALF = 0.15  # half the 0.3 m edge: corner centres and wheel anchors sit at +-0.15 m
@@ -335,6 +336,22 @@ def test_evaluation_metric_sums_are_consistent_with_reward_terms(cube_env, evalu
     _close(table["corner_height/sum"] * env.dt, table["reward/corner_height"])
 
 
+def test_the_evaluation_measure_is_one_of_the_quantities_evaluation_reports(cube_env, evaluated):
+    table, _ = evaluated
+    assert episode_quantities(cube_env) == list(table)  # the names, in evaluate_policy's order
+    assert CubeBot.evaluation_measure[0] in table
+
+
+def test_a_misspelled_evaluation_measure_fails_when_the_env_is_built():
+    class Misspelled(CubeBot):
+        evaluation_measure = ("corner_hieght/second_half_mean", "m", 0.5)
+
+    with pytest.raises(ConfigError, match=r"Misspelled.evaluation_measure names 'corner_hieght/second_half_mean', "
+                                          r"which evaluation does not report; it reports: reward/total, .*"
+                                          r"corner_height/second_half_mean"):
+        Misspelled(_cubebot_cfg(1), device="cpu")
+
+
 # ------------------------------------------------------------------------------------------------
 # 5. episodes end on time-out only
 def test_episodes_end_on_time_out_only(cube_env):
@@ -422,7 +439,6 @@ def test_corner_pose_tilts_the_corner_by_the_tilt_angle():
 
 
 def test_corner_start_share_outside_0_1_is_a_config_error():
-    from legged_lab.utils.config import ConfigError
 
     cfg = _cubebot_cfg(2)
     cfg.init_state.corner_start_fraction = 1.5

@@ -68,6 +68,14 @@ def evaluate_policy(env, policy, episodes: int, progress: Callable[[str], None] 
     return out
 
 
+def episode_quantities(env) -> list[str]:
+    """The names of evaluate_policy's per-episode results for ``env``, in its order."""
+    names = ["reward/total", *(f"reward/{name}" for name in env.step_rewards)]
+    names += [f"{metric}/{aggregate}" for metric in env.task_metrics() for aggregate in ("sum", "second_half_mean")]
+    names += list(env.episode_summary({name: torch.zeros(1, device=env.device) for name in names}))
+    return names
+
+
 def _add(sums: dict, key: str, value: torch.Tensor) -> None:
     if key in sums:
         sums[key] += value

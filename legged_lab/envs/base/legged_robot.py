@@ -111,7 +111,8 @@ class LeggedRobot(VecEnv):
     # (field, allowed values) of the config, checked before anything is built; a subclass adds its fields' rules
     config_rules = ENV_RULES
     # What scripts/time_to_walk.py judges a task that tracks no velocity command by: (an evaluate_policy
-    # per-episode quantity, its unit, the default threshold of its mean over the evaluated episodes).
+    # per-episode quantity, its unit, the default threshold of its mean over the evaluated episodes), checked
+    # against what evaluation reports when the env is built.
     evaluation_measure: tuple[str, str, float] | None = None
 
     def __init__(self, cfg: LeggedRobotCfg, device: str = "cpu") -> None:
@@ -152,6 +153,7 @@ class LeggedRobot(VecEnv):
         self._init_buffers()
         self._prepare_reward_function()
         self._prepare_observations()
+        self._check_evaluation_measure()
         self._randomize_model()
         self._init_stages()
         with STARTUP.phase("first reset"):  # its kernels load (or compile) here
@@ -371,6 +373,18 @@ class LeggedRobot(VecEnv):
         self.noise_scale_vec = columns(noise, "policy") * self.cfg.noise.noise_level
         self.add_noise = self.cfg.noise.add_noise
         self.num_obs = int(self.noise_scale_vec.shape[0])
+
+    def _check_evaluation_measure(self) -> None:
+        """The class's evaluation_measure names a quantity that evaluation reports: a misspelling fails when the
+        env is built, not after the training that time_to_walk.py then evaluates."""
+        if self.evaluation_measure is None:
+            return
+        from legged_lab.runs.evaluation import episode_quantities  # runs/ builds on envs/: imported when used
+
+        quantity, known = self.evaluation_measure[0], episode_quantities(self)
+        if quantity not in known:
+            raise ConfigError(f"{type(self).__name__}.evaluation_measure names {quantity!r}, which evaluation does not "
+                              f"report; it reports: {', '.join(known)}")
 
     def _randomize_model(self) -> None:
         """Per-world friction and base mass (legged_gym's domain randomization), drawn once."""
