@@ -67,6 +67,7 @@ def count(task: str, steps: int = 10) -> tuple[collections.Counter, collections.
                 env.step(actions)
     finally:
         wp.launch = launch
+        del env.actuator.apply  # the class's method again
     ops, phases = collections.Counter(), collections.Counter()
     for event in prof.events():
         if not event.name.startswith("aten::") or (event.cpu_parent and event.cpu_parent.name.startswith("aten::")):
