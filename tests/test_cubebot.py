@@ -439,7 +439,6 @@ def test_corner_pose_tilts_the_corner_by_the_tilt_angle():
 
 
 def test_corner_start_share_outside_0_1_is_a_config_error():
-
     cfg = _cubebot_cfg(2)
     cfg.init_state.corner_start_fraction = 1.5
     with pytest.raises(ConfigError, match=r"corner_start_fraction=1.5 .* in \[0, 1\]"):

@@ -535,7 +535,7 @@ class LeggedRobot(VecEnv):
         an unstable world (a non-finite position, a speed over sim.unstable_speed or a penetration deeper than
         sim.unstable_penetration), which ends its episode without a time-out and is counted in unstable_resets.
         One warp kernel (state_kernels.Terminations)."""
-        self.sim.deepest_penetration()
+        self.sim.deepest_penetration()  # refills the per-world buffer that the kernel reads
         bounds = self.cfg.sim
         self._terminations(self.episode_length_buf, self.max_episode_length, bounds.unstable_speed,
                            bounds.unstable_penetration)
