@@ -10,7 +10,7 @@ class A1RoughCfg(LeggedRobotCfg):
 
     class terrain(LeggedRobotCfg.terrain):
         mesh_type = "heightfield"  # legged_gym's rough task: the curriculum terrain
-        curriculum = True  # legged_gym's rough task (the base's too)
+        curriculum = True  # start low, move by the distance walked: legged_gym's rough task
 
     class observations(LeggedRobotCfg.observations):
         policy = LeggedRobotCfg.observations.policy + ["height_scan"]  # plus the 187-point height scan: 48 + 187
@@ -29,7 +29,7 @@ class A1RoughCfg(LeggedRobotCfg):
         stiffness = {"joint": 20.0}  # N m/rad: legged_gym's A1 PD gain, every joint
         damping = {"joint": 0.5}  # N m s/rad: legged_gym's A1 PD gain, every joint
         action_scale = 0.25  # legged_gym's A1 value
-        decimation = 4  # legged_gym's A1 value (the base's too)
+        decimation = 4  # legged_gym's A1 value: four 5 ms physics steps per 50 Hz policy step
 
     class asset(LeggedRobotCfg.asset):
         file = "{LEGGED_LAB_ROBOTS}/a1/a1.urdf.xacro"  # our A1 description from legged_gym's numbers
@@ -37,7 +37,7 @@ class A1RoughCfg(LeggedRobotCfg):
         foot_name = "foot"  # A1's foot links are FL_foot, FR_foot, RL_foot, RR_foot
         penalize_contacts_on = ["thigh", "calf"]  # legged_gym's A1: legs touch the ground only with the feet
         terminate_after_contacts_on = ["base"]  # legged_gym's A1: a trunk contact is a fall
-        self_collisions = False  # legged_gym's A1 value (the base's too)
+        self_collisions = False  # legged_gym's A1 value: the links collide with the ground only
 
     class rewards(LeggedRobotCfg.rewards):
         soft_dof_pos_limit = 0.9  # legged_gym's A1: dof_pos_limits pays beyond 90 % of each joint's range
@@ -58,8 +58,8 @@ class A1RoughCfgPPO(LeggedRobotCfgPPO):
         experiment_name = "rough_a1"  # legged_gym's log folder of the task
 
     class algorithm(LeggedRobotCfgPPO.algorithm):
-        entropy_coef = 0.01  # legged_gym's A1 value (the base's too)
-        capture_update = True  # CUDA: graph-replayed update: a1 240 -> 290 k steps/s (docs/performance.md)
+        entropy_coef = 0.01  # weight of the entropy bonus: legged_gym's A1 value
+        capture_update = True  # CUDA: a mini-batch step is one graph replay, not kernels launched one by one
 
 
 register("a1", LeggedRobot, A1RoughCfg, A1RoughCfgPPO, aliases=("a1_rough",))

@@ -18,8 +18,8 @@ class AnymalCFlatCfg(LeggedRobotCfg):
     class control(LeggedRobotCfg.control):
         stiffness = {"HAA": 80.0, "HFE": 80.0, "KFE": 80.0}  # N m/rad: legged_gym's ANYmal PD gains
         damping = {"HAA": 2.0, "HFE": 2.0, "KFE": 2.0}  # N m s/rad: legged_gym's ANYmal PD gains
-        action_scale = 0.5  # legged_gym's ANYmal value (the base's too)
-        decimation = 4  # legged_gym's ANYmal value (the base's too)
+        action_scale = 0.5  # legged_gym's ANYmal value: rad of joint target per unit of action
+        decimation = 4  # legged_gym's ANYmal value: four 5 ms physics steps per 50 Hz policy step
 
     class asset(LeggedRobotCfg.asset):
         file = "{LEGGED_LAB_ROBOTS}/anymal_c/anymal_c.urdf.xacro"  # ANYbotics' ANYmal C description
@@ -27,7 +27,7 @@ class AnymalCFlatCfg(LeggedRobotCfg):
         foot_name = "FOOT"  # ANYmal's foot links are LF_FOOT, RF_FOOT, LH_FOOT, RH_FOOT
         penalize_contacts_on = ["SHANK", "THIGH"]  # legged_gym's ANYmal: legs touch the ground only with the feet
         terminate_after_contacts_on = ["base"]  # legged_gym's ANYmal: a base contact is a fall
-        self_collisions = False  # legged_gym's ANYmal value (the base's too)
+        self_collisions = False  # legged_gym's ANYmal value: the links collide with the ground only
 
     class commands(LeggedRobotCfg.commands):
         heading_command = False  # legged_gym's flat task commands the yaw rate directly
@@ -53,29 +53,34 @@ class AnymalCFlatCfg(LeggedRobotCfg):
             feet_air_time = 2.0  # legged_gym's flat-task weight: longer steps
 
     class sim(LeggedRobotCfg.sim):
-        iterations = 4  # 4/8 Newton iterations: 35 % faster training, same learning over five runs (docs/results.md)
-        ls_iterations = 8  # cut along with iterations: 4/8 (docs/results.md)
-        integrator = "euler"  # motion as implicitfast's for a motor-driven robot (tests/test_sim.py), 2-3 % faster
+        # Newton iterations per physics step: a batched solve runs until its slowest world stops, so the cap sets
+        # the cost; learns as MuJoCo's 10 does, and on the rough terrain lands as close to a converged step as on
+        # flat ground (docs/results.md, benchmarks/solver_accuracy.py)
+        iterations = 4
+        ls_iterations = 8  # line-search iterations, cut along with iterations (MuJoCo's 20)
+        # no joint damping: implicitfast's velocity derivatives are zero, Euler skips them (tests/test_sim.py)
+        integrator = "euler"
 
 
 class AnymalCFlatCfgPPO(LeggedRobotCfgPPO):
     class runner(LeggedRobotCfgPPO.runner):
         experiment_name = "flat_anymal_c"  # legged_gym's log folder of the task
-        max_iterations = 300  # legged_gym's flat-task length; tracking ends at 0.84-0.90 (docs/results.md)
+        max_iterations = 300  # legged_gym's flat-task length (learning curves: docs/results.md)
 
     class actor(LeggedRobotCfgPPO.actor):
         hidden_dims = [128, 64, 32]  # legged_gym's flat-task networks
 
         class distribution_cfg(LeggedRobotCfgPPO.actor.distribution_cfg):
-            # legged_gym's 1.0 leaves some runs unable to stand; 0.5 learns in ten runs of ten (docs/results.md)
+            # legged_gym's 1.0: nearly every step's reward clips to 0 (only_positive_rewards) and some runs never stand
+            # (docs/results.md)
             init_std = 0.5
 
     class critic(LeggedRobotCfgPPO.critic):
         hidden_dims = [128, 64, 32]  # legged_gym's flat-task networks
 
     class algorithm(LeggedRobotCfgPPO.algorithm):
-        entropy_coef = 0.01  # legged_gym's value (the base's too)
-        capture_update = True  # CUDA: a mini-batch step is one graph replay: 17-44 % more steps/s (docs/performance.md)
+        entropy_coef = 0.01  # weight of the entropy bonus: legged_gym's value
+        capture_update = True  # CUDA: a mini-batch step is one graph replay, not kernels launched one by one
 
 
 register("anymal_flat", LeggedRobot, AnymalCFlatCfg, AnymalCFlatCfgPPO, aliases=("anymal_c_flat",))
@@ -86,7 +91,7 @@ class AnymalCRoughCfg(AnymalCFlatCfg):
 
     class terrain(AnymalCFlatCfg.terrain):
         mesh_type = "heightfield"  # legged_gym's rough task: the curriculum terrain
-        curriculum = True  # legged_gym's rough task (the base's too)
+        curriculum = True  # start low, move by the distance walked: legged_gym's rough task
 
     class observations(AnymalCFlatCfg.observations):
         policy = AnymalCFlatCfg.observations.policy + ["height_scan"]  # plus the 187-point height scan: 48 + 187
@@ -94,16 +99,11 @@ class AnymalCRoughCfg(AnymalCFlatCfg):
 
     # legged_gym's rough task keeps the base commands: a heading, resampled every 10 s
     class commands(LeggedRobotCfg.commands):
-        heading_command = True  # the base's value, which the flat task changes
-        resampling_time = 10.0  # s: the base's value, which the flat task changes
+        heading_command = True  # the yaw-rate command steers to a sampled heading
+        resampling_time = 10.0  # s: two commands per 20 s episode
 
     class domain_rand(AnymalCFlatCfg.domain_rand):
         friction_range = [0.5, 1.25]  # legged_gym's base range; averaged with the ground it acts as [0.75, 1.125]
-
-    # the flat task's solver (4/8 Newton iterations, euler): on the curriculum terrain a 4/8 step lands as close to
-    # a converged one as on flat ground (benchmarks/solver_accuracy.py, docs/performance.md)
-    class sim(AnymalCFlatCfg.sim):
-        pass
 
     class rewards(AnymalCFlatCfg.rewards):
         max_contact_force = 500.0  # N: legged_gym's rough-task value
@@ -121,8 +121,8 @@ class AnymalCRoughCfgPPO(LeggedRobotCfgPPO):
 
     class actor(LeggedRobotCfgPPO.actor):
         class distribution_cfg(LeggedRobotCfgPPO.actor.distribution_cfg):
-            # at legged_gym's 1.0, 99 % of a fresh policy's rewards clip to 0 on this terrain (ANYmal C and B alike;
-            # 77-86 % at 0.5), as on flat ground, where 1.0 learned late or not at all (benchmarks/reward_signal.py)
+            # at legged_gym's 1.0 nearly every reward of a fresh policy clips to 0 on this terrain too, as on flat
+            # ground, where 1.0 learns late or not at all (benchmarks/reward_signal.py, docs/results.md)
             init_std = 0.5
 
     class algorithm(LeggedRobotCfgPPO.algorithm):

@@ -11,7 +11,7 @@ class CassieRoughCfg(LeggedRobotCfg):
 
     class terrain(LeggedRobotCfg.terrain):
         mesh_type = "heightfield"  # legged_gym's rough task: the curriculum terrain
-        curriculum = True  # legged_gym's rough task (the base's too)
+        curriculum = True  # start low, move by the distance walked: legged_gym's rough task
         # m: legged_gym's Cassie scans an 11 x 11 grid over 1 m x 1 m (121 points)
         measured_points_x = [-0.5, -0.4, -0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
         measured_points_y = [-0.5, -0.4, -0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5]  # m: legged_gym's Cassie
@@ -37,8 +37,8 @@ class CassieRoughCfg(LeggedRobotCfg):
         # N m s/rad: legged_gym's Cassie PD gains
         damping = {"hip_abduction": 3.0, "hip_rotation": 3.0, "hip_flexion": 6.0, "thigh_joint": 6.0,
                    "ankle_joint": 6.0, "toe_joint": 1.0}
-        action_scale = 0.5  # legged_gym's Cassie value (the base's too)
-        decimation = 4  # legged_gym's Cassie value (the base's too)
+        action_scale = 0.5  # legged_gym's Cassie value: rad of joint target per unit of action
+        decimation = 4  # legged_gym's Cassie value: four 5 ms physics steps per 50 Hz policy step
 
     class asset(LeggedRobotCfg.asset):
         file = "{LEGGED_LAB_ROBOTS}/cassie/cassie.urdf.xacro"  # our Cassie description from legged_gym's numbers
@@ -48,7 +48,7 @@ class CassieRoughCfg(LeggedRobotCfg):
         # quadrupeds' legs are (a knee on the ground is no step)
         penalize_contacts_on = ["shin", "tarsus"]
         terminate_after_contacts_on = ["pelvis"]  # legged_gym's Cassie: a pelvis contact is a fall
-        self_collisions = False  # legged_gym's Cassie value (the base's too)
+        self_collisions = False  # legged_gym's Cassie value: the links collide with the ground only
 
     class rewards(LeggedRobotCfg.rewards):
         soft_dof_pos_limit = 0.95  # legged_gym's Cassie value
@@ -66,7 +66,7 @@ class CassieRoughCfg(LeggedRobotCfg):
             feet_air_time = 5.0  # legged_gym's Cassie weight: long steps
             dof_pos_limits = -1.0  # legged_gym's Cassie weight
             no_fly = 0.25  # legged_gym's Cassie weight: one foot on the ground at a time
-            dof_vel = -0.0  # legged_gym's Cassie weight (the base's too)
+            dof_vel = -0.0  # legged_gym's Cassie: joint speeds are free
             ang_vel_xy = -0.0  # legged_gym's Cassie: roll and pitch rates are free
             feet_contact_forces = -0.0  # legged_gym's Cassie: off
 
@@ -81,8 +81,8 @@ class CassieRoughCfgPPO(LeggedRobotCfgPPO):
         experiment_name = "rough_cassie"  # legged_gym's log folder of the task
 
     class algorithm(LeggedRobotCfgPPO.algorithm):
-        entropy_coef = 0.01  # legged_gym's Cassie value (the base's too)
-        capture_update = True  # CUDA: graph-replayed update: cassie 210 -> 243 k steps/s (docs/performance.md)
+        entropy_coef = 0.01  # weight of the entropy bonus: legged_gym's Cassie value
+        capture_update = True  # CUDA: a mini-batch step is one graph replay, not kernels launched one by one
 
 
 register("cassie", Cassie, CassieRoughCfg, CassieRoughCfgPPO, aliases=("cassie_rough",))

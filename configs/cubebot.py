@@ -49,8 +49,8 @@ class CubeBotCfg(LeggedRobotCfg):
         file = "{LEGGED_LAB_ROBOTS}/cubebot/cubebot.urdf.xacro"  # the cube, six wheels, eight corner bumpers
         name = "cubebot"  # MuJoCo model name
         reward_corner = "corner_0"  # body whose height the corner_height term rewards
-        terminate_after_contacts_on = []  # the cube may touch the floor anywhere (the base's value too)
-        penalize_contacts_on = []  # no collision penalty (the base's value too)
+        terminate_after_contacts_on = []  # the cube may touch the floor anywhere
+        penalize_contacts_on = []  # no collision penalty: every face and bumper may touch
 
     class domain_rand(LeggedRobotCfg.domain_rand):
         randomize_friction = False  # the write-up randomizes no friction
@@ -70,7 +70,7 @@ class CubeBotCfg(LeggedRobotCfg):
         class obs_scales(LeggedRobotCfg.normalization.obs_scales):
             root_pos = 1.0  # multiplies the root position (m)
             lin_vel = 0.5  # multiplies the root's world-frame linear velocity (m/s)
-            ang_vel = 0.25  # multiplies the root's world-frame angular velocity (rad/s; the base's value too)
+            ang_vel = 0.25  # multiplies the root's world-frame angular velocity (rad/s)
             wheel_vel = 0.005  # multiplies the wheel speeds (rad/s): 1 / control.action_scale maps the limit to 1
 
     class noise(LeggedRobotCfg.noise):
@@ -81,9 +81,10 @@ class CubeBotCfg(LeggedRobotCfg):
 
     class sim(LeggedRobotCfg.sim):
         dt = 1.0 / 120.0  # s: 120 Hz physics, as in the write-up
-        iterations = 4  # 4/8 Newton iterations: 13 % more env steps/s in training, the corner held (docs/results.md)
-        ls_iterations = 8  # cut along with iterations: 4/8 (docs/results.md)
-        integrator = "euler"  # motion as implicitfast's (tests/test_cubebot.py), 2 % faster, corner held
+        iterations = 4  # the cap sets a batched solve's cost; the corner is held as with MuJoCo's 10 (docs/results.md)
+        ls_iterations = 8  # line-search iterations, cut along with iterations (MuJoCo's 20)
+        # undamped wheels: implicitfast's velocity derivatives are zero, Euler skips them (tests/test_cubebot.py)
+        integrator = "euler"
 
 
 class CubeBotCfgPPO(LeggedRobotCfgPPO):
@@ -105,9 +106,9 @@ class CubeBotCfgPPO(LeggedRobotCfgPPO):
         learning_rate = 3.0e-4  # the write-up's PPO
         desired_kl = 0.008  # the write-up's KL threshold
         num_learning_epochs = 8  # the write-up's value
-        num_mini_batches = 4  # the base's value
+        num_mini_batches = 4  # mini-batches per pass, 32768 samples each
         entropy_coef = 0.0  # the write-up's: no entropy bonus
-        capture_update = True  # CUDA: 32 small mini-batch steps are launch-bound: 0.33 -> 0.07 s (docs/performance.md)
+        capture_update = True  # CUDA: its 32 small mini-batch steps are launch-bound; each one graph replay
 
 
 register("cubebot", CubeBot, CubeBotCfg, CubeBotCfgPPO)

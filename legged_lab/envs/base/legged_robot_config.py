@@ -234,7 +234,8 @@ class LeggedRobotCfg(BaseConfig):
         ls_tolerance = 0.01  # relative tolerance of the line search
         cone = "elliptic"  # friction cone, or "pyramidal"; elliptic with impratio 10 keeps standing feet from creeping
         impratio = 10.0  # frictional-to-normal impedance ratio (MuJoCo); above 1 makes friction stiffer
-        # "implicitfast" (MuJoCo's recommendation) or "euler": alike without joint damping, 2-3 % faster physics
+        # "implicitfast" (MuJoCo's recommendation) or "euler": alike without joint damping, where Euler skips the
+        # velocity derivatives (zero) and the second factorization of the mass matrix
         integrator = "implicitfast"
         nconmax = 0  # contacts per world; 0: sized from the model
         njmax = 0  # constraint rows per world; 0: sized from the model
