@@ -55,7 +55,7 @@ class AnymalCFlatCfg(LeggedRobotCfg):
     class sim(LeggedRobotCfg.sim):
         # Newton iterations per physics step: a batched solve runs until its slowest world stops, so the cap sets
         # the cost; learns as MuJoCo's 10 does, and on the rough terrain lands as close to a converged step as on
-        # flat ground (docs/results.md, benchmarks/solver_accuracy.py)
+        # flat ground (docs/performance.md, "Speed levers")
         iterations = 4
         ls_iterations = 8  # line-search iterations, cut along with iterations (MuJoCo's 20)
         # no joint damping: implicitfast's velocity derivatives are zero, Euler skips them (tests/test_sim.py)

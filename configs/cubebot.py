@@ -81,7 +81,7 @@ class CubeBotCfg(LeggedRobotCfg):
 
     class sim(LeggedRobotCfg.sim):
         dt = 1.0 / 120.0  # s: 120 Hz physics, as in the write-up
-        iterations = 4  # the cap sets a batched solve's cost; the corner is held as with MuJoCo's 10 (docs/results.md)
+        iterations = 4  # the cap sets a batched solve's cost; holds the corner as 10 does (docs/performance.md)
         ls_iterations = 8  # line-search iterations, cut along with iterations (MuJoCo's 20)
         # undamped wheels: implicitfast's velocity derivatives are zero, Euler skips them (tests/test_cubebot.py)
         integrator = "euler"
