@@ -200,7 +200,7 @@ def unread_fields(cfgs: list[tuple[object, object]]) -> list[str]:
             if not (passed or _read_in_code(name, corpus)):
                 unread.add(f"train {path}")
         for section in sorted(whole & {"algorithm", "actor", "critic"}):
-            unread |= {f"train {f}" for f in _unaccepted(train_cfg_to_rsl_rl(train_cfg)[section], section)}
+            unread |= {f"train {f}" for f in _unaccepted(rsl_rl[section], section)}
         if "obs_groups" in whole:
             # rsl-rl looks its observation sets up by name when it builds the actor and critic
             uses = inspect.getsource(resolve_callable(train_cfg.algorithm.class_name).construct_algorithm)

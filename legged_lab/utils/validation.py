@@ -92,9 +92,10 @@ def check_values(cfg: Any, rules: Iterable[tuple[str, Allowed]]) -> None:
     """Raise a ConfigError for the first value of ``cfg`` its rule does not allow. A field the config does not
     have is skipped (a section rsl-rl makes optional, or a user's config without it). A later rule for a field
     replaces an earlier one, so a subclass's ``config_rules`` can narrow or widen the base's."""
+    absent = object()
     for path, allowed in dict(rules).items():
-        value = get_by_path(cfg, path, _MISSING)
-        if value is not _MISSING:
+        value = get_by_path(cfg, path, absent)
+        if value is not absent:
             check_value(path, value, allowed)
 
 

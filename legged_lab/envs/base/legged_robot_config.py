@@ -6,6 +6,13 @@ A robot subclasses both and overrides a few fields (see ``configs/anymal_c.py``)
 
 from __future__ import annotations
 
+from legged_lab.algorithms.train_keys import (
+    RNN_TYPES,
+    check_class_keys,
+    check_known_keys,
+    is_recurrent,
+    move_legged_gym_keys,
+)
 from legged_lab.utils.config import TABLES_ALSO_AS_LISTS, BaseConfig, ConfigError, choice
 from legged_lab.utils.validation import (
     NON_NEGATIVE,
@@ -21,6 +28,7 @@ from legged_lab.utils.validation import (
     SOLREF,
     VECTOR3,
     check_values,
+    get_by_path,
     non_negative_shares,
     one_of,
     optional,
@@ -264,6 +272,20 @@ class LeggedRobotCfgPPO(BaseConfig):
         check_for_nan = False
         # torch.compile mode of the actor's and critic's MLPs: None (eager), "default", "max-autotune-no-cudagraphs"
         torch_compile_mode = None
+        # legged_gym's network name: "ActorCritic" (actor and critic MLPModel) or "ActorCriticRecurrent" (both
+        # RNNModel); None: actor.class_name and critic.class_name decide
+        policy_class_name = None
+
+    # legged_gym's names of the actor's and critic's settings, written into the actor and critic sections (a
+    # value there that differs from its default and from the one given here is an error); None: not given
+    class policy:
+        init_noise_std = None  # actor.distribution_cfg.init_std
+        actor_hidden_dims = None  # actor.hidden_dims
+        critic_hidden_dims = None  # critic.hidden_dims
+        activation = None  # actor.activation and critic.activation
+        rnn_type = None  # "lstm" or "gru": rnn_type of the recurrent ones of actor and critic
+        rnn_hidden_size = None  # rnn_hidden_dim of the recurrent ones of actor and critic
+        rnn_num_layers = None  # rnn_num_layers of the recurrent ones of actor and critic
 
     class obs_groups:
         actor = ["policy"]  # observation groups (keys of the env's observation dict) the actor sees
@@ -385,9 +407,18 @@ TRAIN_RULES = (
     ("runner.num_steps_per_env", POSITIVE_INT),
     ("runner.max_iterations", POSITIVE_INT),
     ("runner.save_interval", POSITIVE_INT),
+    ("policy.init_noise_std", optional(POSITIVE)),
+    ("policy.actor_hidden_dims", optional(POSITIVE_INTS)),
+    ("policy.critic_hidden_dims", optional(POSITIVE_INTS)),
+    ("policy.rnn_hidden_size", optional(POSITIVE_INT)),
+    ("policy.rnn_num_layers", optional(POSITIVE_INT)),
     ("actor.hidden_dims", POSITIVE_INTS),
     ("actor.distribution_cfg.init_std", POSITIVE),
+    ("actor.rnn_hidden_dim", POSITIVE_INT),
+    ("actor.rnn_num_layers", POSITIVE_INT),
     ("critic.hidden_dims", POSITIVE_INTS),
+    ("critic.rnn_hidden_dim", POSITIVE_INT),
+    ("critic.rnn_num_layers", POSITIVE_INT),
     ("algorithm.value_loss_coef", NON_NEGATIVE),
     ("algorithm.clip_param", POSITIVE),
     ("algorithm.entropy_coef", NON_NEGATIVE),
@@ -422,8 +453,14 @@ def _log_writer(logger: str, project: str) -> str | dict:
 
 
 def train_cfg_to_rsl_rl(train_cfg: LeggedRobotCfgPPO) -> dict:
-    """The flat dict rsl-rl's OnPolicyRunner expects."""
+    """The flat dict rsl-rl's OnPolicyRunner expects. legged_gym's ``policy`` keys and ``runner.policy_class_name``
+    are first written into ``train_cfg``'s actor and critic sections (legged_lab.algorithms.train_keys), so that
+    the run's train_cfg.json records the networks that train."""
     check_values(train_cfg, TRAIN_RULES)
+    base = LeggedRobotCfgPPO()
+    check_known_keys(train_cfg, base)
+    choice("policy.rnn_type", get_by_path(train_cfg, "policy.rnn_type", None), (None, *RNN_TYPES))
+    move_legged_gym_keys(train_cfg, base)
     d = train_cfg.to_dict()
     runner = d.pop("runner")
     algorithm = dict(d["algorithm"])
@@ -432,6 +469,8 @@ def train_cfg_to_rsl_rl(train_cfg: LeggedRobotCfgPPO) -> dict:
     for model in ("actor", "critic"):
         _check_class(f"{model}.class_name", d[model].get("class_name"))
         choice(f"{model}.activation", d[model].get("activation"), ACTIVATIONS)
+        if "rnn_type" in d[model]:
+            choice(f"{model}.rnn_type", d[model]["rnn_type"], RNN_TYPES)
         if "distribution_cfg" in d[model]:
             _check_class(f"{model}.distribution_cfg.class_name", d[model]["distribution_cfg"].get("class_name"))
             choice(f"{model}.distribution_cfg.std_type", d[model]["distribution_cfg"].get("std_type"), STD_TYPES)
@@ -441,6 +480,17 @@ def train_cfg_to_rsl_rl(train_cfg: LeggedRobotCfgPPO) -> dict:
         raise ConfigError(f"algorithm.capture_update=True needs algorithm.class_name={SYNC_FREE_PPO} "
                           f"(the default), not {algorithm['class_name']!r}: add --set algorithm.capture_update=False "
                           "to train with it")
+    else:
+        recurrent = [f"{m}.class_name={d[m]['class_name']!r}" for m in ("actor", "critic")
+                     if is_recurrent(d[m]["class_name"])]
+        if recurrent:
+            # rsl-rl splits a recurrent rollout into padded trajectories, as many as the episodes in it: no static
+            # shapes to record a graph with
+            raise ConfigError(f"algorithm.capture_update=True cannot record the update of a recurrent model "
+                              f"({', '.join(recurrent)}): add --set algorithm.capture_update=False")
+    check_class_keys("algorithm", algorithm)
+    check_class_keys("actor", d["actor"])
+    check_class_keys("critic", d["critic"])
     out = {
         "num_steps_per_env": runner["num_steps_per_env"],
         "save_interval": runner["save_interval"],
