@@ -8,7 +8,11 @@ versions differ:
 - ``learn()`` starts at the runner's ``current_learning_iteration`` (5.5) or at the one after it, which is
   None before the first iteration (6.1); checkpoints record ``iter`` as 5.5 does, so they load in either;
 - the logger copies finished episodes to the host at every step (5.5) or once per iteration (6.1), and
-  names its tensorboard tags differently.
+  names its tensorboard tags differently;
+- the models (MLPModel, RNNModel) take ``network_cfg`` (6.1) or not (5.5); their recurrent keys
+  (``rnn_type``, ``rnn_hidden_dim``, ``rnn_num_layers``) are the same. The train config's keys are checked
+  against the installed classes' own signatures (legged_lab.algorithms.train_keys), so each version's
+  parameters are accepted where it has them.
 """
 
 from __future__ import annotations
