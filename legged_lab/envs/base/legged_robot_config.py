@@ -292,7 +292,9 @@ class LeggedRobotCfgPPO(BaseConfig):
         critic = ["critic"]  # observation groups the critic sees
 
     class actor:
-        class_name = "MLPModel"  # rsl-rl model class of the policy
+        # rsl-rl model class of the policy: "MLPModel", or "RNNModel", which also takes rnn_type ("lstm", "gru"),
+        # rnn_hidden_dim and rnn_num_layers (docs/migrating_from_legged_gym.md)
+        class_name = "MLPModel"
         hidden_dims = [512, 256, 128]  # units of each hidden layer
         activation = "elu"  # activation of the hidden layers (rsl-rl's names)
         obs_normalization = False  # normalize observations by running mean and std (rsl-rl EmpiricalNormalization)
@@ -303,7 +305,7 @@ class LeggedRobotCfgPPO(BaseConfig):
             std_type = "scalar"  # "scalar": learn the std itself; "log": learn its logarithm
 
     class critic:
-        class_name = "MLPModel"  # rsl-rl model class of the value function
+        class_name = "MLPModel"  # rsl-rl model class of the value function (MLPModel, or RNNModel as the actor's)
         hidden_dims = [512, 256, 128]  # units of each hidden layer
         activation = "elu"  # activation of the hidden layers
         obs_normalization = False  # normalize observations by running mean and std
