@@ -20,6 +20,7 @@ import inspect
 from typing import Any
 
 from legged_lab.utils.config import ConfigError, _fields
+from legged_lab.utils.validation import get_by_path
 
 # legged_gym's runner.policy_class_name -> the rsl-rl model class of its actor and critic (legged_gym's
 # ActorCriticRecurrent gives both an RNN)
@@ -60,14 +61,7 @@ PASSED_BY_RSL_RL = {
     "critic": {"obs", "obs_groups", "obs_set", "output_dim"},
 }
 PASSED_TO_PARTS = {"input_dim", "output_dim"}  # to a distribution or network class
-
-
-def _get(section: Any, path: str, default: Any = None) -> Any:
-    for part in path.split("."):
-        if section is None or not hasattr(section, part):
-            return default
-        section = getattr(section, part)
-    return section
+_ABSENT = object()
 
 
 def _set(section: Any, path: str, value: Any) -> None:
@@ -76,8 +70,6 @@ def _set(section: Any, path: str, value: Any) -> None:
         section = getattr(section, part)
     setattr(section, last, value)
 
-
-_ABSENT = object()
 
 
 def is_recurrent(class_name: Any) -> bool:
@@ -129,13 +121,15 @@ def move_legged_gym_keys(train_cfg: Any, base: Any) -> None:
 
 
 def _move(train_cfg: Any, base: Any, key: str, value: Any, model: str, path: str, mapped: Any) -> None:
-    current = _get(getattr(train_cfg, model), path, _ABSENT)
-    default = _get(getattr(base, model), path, _ABSENT)
+    """Set ``<model>.<path>`` to ``mapped``, what legged_gym's ``key=value`` means there, unless the user set it
+    to something else."""
+    current = get_by_path(getattr(train_cfg, model), path, _ABSENT)
+    default = get_by_path(getattr(base, model), path, _ABSENT)
     target = f"{model}.{path}"
     if current is not _ABSENT and current != default and current != mapped:
         raise ConfigError(f"{key}={value!r} (legged_gym's name of {target}) and {target}={current!r} disagree: "
-                             f"set one of them")
-    if path == "distribution_cfg.init_std" and _get(train_cfg, f"{model}.distribution_cfg") is None:
+                          "set one of them")
+    if path == "distribution_cfg.init_std" and get_by_path(train_cfg, f"{model}.distribution_cfg", None) is None:
         raise ConfigError(f"{key}={value!r} sets {target}, and {model} has no distribution_cfg section")
     _set(getattr(train_cfg, model), path, mapped)
 
