@@ -94,7 +94,7 @@ def move_legged_gym_keys(train_cfg: Any, base: Any) -> None:
         near = difflib.get_close_matches(unknown[0], list(POLICY_KEYS), n=1)
         hint = f"did you mean policy.{near[0]}? " if near else ""
         raise ConfigError(f"unknown key policy.{unknown[0]}: {hint}legged_gym's policy section takes "
-                             f"{', '.join(POLICY_KEYS)} (rsl-rl's own names go in the actor and critic sections)")
+                          f"{', '.join(POLICY_KEYS)} (rsl-rl's own names go in the actor and critic sections)")
     class_name = getattr(train_cfg.runner, "policy_class_name", None)
     if class_name is not None:
         if class_name not in POLICY_CLASSES:
@@ -147,7 +147,7 @@ def check_known_keys(train_cfg: Any, base: Any) -> None:
                 accepted, instead = ACCEPTED_AS[key]
                 if value != accepted:
                     raise ConfigError(f"{key}={value!r} is legged_gym's key, which legged_lab takes only as "
-                                         f"{accepted!r}: {instead}")
+                                      f"{accepted!r}: {instead}")
             elif key in REPLACED:
                 raise ConfigError(f"{key} is not a key of legged_lab's train config: set {REPLACED[key]}")
             else:
