@@ -16,6 +16,7 @@ import torch
 from tensordict import TensorDict
 
 from legged_lab import task_registry
+from legged_lab.actuators import control_law
 from legged_lab.deploy import sim2sim
 from legged_lab.deploy.bundle import (
     CONTRACT_FILE,
@@ -107,6 +108,9 @@ def test_contract_lists_every_observation_term_and_joint(task, tmp_path):
     assert control["dt"] == pytest.approx(control["physics_dt"] * control["decimation"])
     assert control["type"] == env.cfg.control.control_type
     assert control["action_scale"] == env.cfg.control.action_scale
+    # the law's text and its names from the declaration (tests/test_control_law.py runs that text)
+    assert control["law"] == control_law.describe(control["type"])
+    assert control["symbols"] == control_law.symbols(control["type"]) and "kp" in control["symbols"]
     if task == "anymal_flat":  # hand-checked against configs/anymal_c.py
         assert joints["stiffness"] == [80.0] * 12 and joints["damping"] == [2.0] * 12
         assert joints["default_pos"][:3] == pytest.approx([0.0, 0.4, -0.8])  # LF_HAA, LF_HFE, LF_KFE

@@ -16,9 +16,11 @@ from typing import Callable
 
 import torch
 
+from legged_lab.actuators.control_law import CONTROL_TYPES, clip
 from legged_lab.utils.config import ConfigError
 
-CONTROL_TYPES = ("P", "V", "T")  # what actuator.target holds: joint positions, velocities or torques
+__all__ = ["ACTUATORS", "CONTROL_TYPES", "Actuator", "JointDrive", "TorchActuator", "make_actuator",
+           "register_actuator"]
 
 
 @dataclass
@@ -26,7 +28,7 @@ class JointDrive:
     """What every actuator knows about the joints it drives, in action order (tensors on the env's device)."""
 
     names: list[str]
-    control_type: str  # one of CONTROL_TYPES
+    control_type: str  # one of CONTROL_TYPES: what actuator.target holds (joint positions, velocities, torques)
     kp: torch.Tensor  # (num_joints,)
     kd: torch.Tensor  # (num_joints,)
     torque_limit: torch.Tensor  # (num_joints,), finite (unlimited joints carry a large value)
@@ -57,7 +59,8 @@ class Actuator:
 
 
 class TorchActuator(Actuator):
-    """An actuator written in torch: ``compute(target, q, qd)`` returns the torques, clipped to the limits."""
+    """An actuator written in torch: ``compute(target, q, qd)`` returns the torques, which ``apply`` clips to the
+    limits as the control law does."""
 
     def compute(self, target: torch.Tensor, q: torch.Tensor, qd: torch.Tensor) -> torch.Tensor:
         raise NotImplementedError
@@ -65,8 +68,7 @@ class TorchActuator(Actuator):
     def apply(self, sim) -> None:
         q = sim.qpos.index_select(1, self.drive.qpos_adr)
         qd = sim.qvel.index_select(1, self.drive.dof_adr)
-        limit = self.drive.torque_limit
-        tau = torch.clamp(self.compute(self.target, q, qd), -limit, limit)
+        tau = clip(self.compute(self.target, q, qd), self.drive.torque_limit)
         self.torques.copy_(tau)
         sim.ctrl.copy_(tau)
 

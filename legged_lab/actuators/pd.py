@@ -1,12 +1,19 @@
-"""legged_gym's joint control law as one warp kernel per physics substep: the default actuator ("pd")."""
+"""legged_gym's joint control law (``control_law``) as one warp kernel per physics substep: the default actuator
+("pd")."""
 
 from __future__ import annotations
 
 import torch
 import warp as wp
 
+from legged_lab.actuators import control_law
 from legged_lab.actuators.base import CONTROL_TYPES, Actuator, JointDrive, register_actuator
 from legged_lab.sim.simulator import Simulator  # also initializes warp (quietly on a machine without CUDA)
+
+# The control law's own definitions, compiled as warp functions (the kernel's branches follow CONTROL_TYPES).
+_position_pd = wp.func(control_law.position_pd)
+_velocity_pd = wp.func(control_law.velocity_pd)
+_direct_torque = wp.func(control_law.direct_torque)
 
 
 @wp.kernel
@@ -25,17 +32,17 @@ def _joint_torque_kernel(
     ctrl: wp.array2d(dtype=float),
     torques: wp.array2d(dtype=float),
 ):
-    """legged_gym's control law per (world, joint): P = position PD, V = velocity P(D), T = torque."""
+    """The control law's torque per (world, joint): P = position PD, V = velocity P(D), T = torque."""
     world, j = wp.tid()
     q = qpos[world, qpos_adr[j]]
     qd = qvel[world, dof_adr[j]]
     tau = float(0.0)
     if control_type == 0:
-        tau = kp[j] * (target[world, j] - q) - kd[j] * qd
+        tau = _position_pd(target[world, j], q, qd, last_qvel[world, j], kp[j], kd[j], dt)
     elif control_type == 1:
-        tau = kp[j] * (target[world, j] - qd) - kd[j] * (qd - last_qvel[world, j]) / dt
+        tau = _velocity_pd(target[world, j], q, qd, last_qvel[world, j], kp[j], kd[j], dt)
     else:
-        tau = target[world, j]
+        tau = _direct_torque(target[world, j], q, qd, last_qvel[world, j], kp[j], kd[j], dt)
     limit = torque_limit[j]
     tau = wp.clamp(tau, -limit, limit)
     last_qvel[world, j] = qd
@@ -45,12 +52,8 @@ def _joint_torque_kernel(
 
 @register_actuator("pd")
 class PDActuator(Actuator):
-    """legged_gym's ``_compute_torques``, clipped to the torque limits, once per physics substep:
-
-    - P: ``kp (target - q) - kd qd`` (target: joint positions),
-    - V: ``kp (target - qd) - kd (qd - qd_last) / dt`` (target: joint velocities; qd_last of the previous substep),
-    - T: ``target`` (joint torques).
-    """
+    """legged_gym's ``_compute_torques`` (``control_law.TORQUES``: P, V or T), clipped to the torque limits, once
+    per physics substep; qd_last, the V law's velocity of the previous substep, is per-world state."""
 
     def __init__(self, drive: JointDrive, num_worlds: int, device: torch.device, cfg) -> None:
         super().__init__(drive, num_worlds, device, cfg)

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from legged_lab.actuators import control_law
 from legged_lab.deploy.layout import observation_layout
 from legged_lab.deploy.observations import TERMS
 from legged_lab.deploy.scene import KEYFRAME, write_scene
@@ -34,12 +35,6 @@ from legged_lab.utils.errors import UserError
 FORMAT = "legged_lab.policy_bundle/1"
 POLICY_FILE, CONTRACT_FILE, SCENE_FILE = "policy.onnx", "policy.json", "robot.xml"
 COMMAND_NAMES = ("lin_vel_x", "lin_vel_y", "ang_vel_yaw")
-CONTROL_LAWS = {
-    "P": "tau = clip(kp * (default_pos + action_scale * a - q) - kd * qd, -torque_limit, torque_limit)",
-    "V": "tau = clip(kp * (action_scale * a - qd) - kd * (qd - qd_previous_physics_step) / physics_dt, "
-         "-torque_limit, torque_limit)",
-    "T": "tau = clip(action_scale * a, -torque_limit, torque_limit)",
-}
 
 
 class BundleError(UserError, ValueError):
@@ -94,14 +89,15 @@ def build_contract(env, task: str, checkpoint: Path | None = None) -> dict:
         },
         "control": {
             "type": control_type,
-            "law": CONTROL_LAWS[control_type],
+            "law": control_law.describe(control_type),
+            "symbols": control_law.symbols(control_type),
             "action_scale": float(cfg.control.action_scale),
             "clip_actions": float(cfg.normalization.clip_actions),
             "dt": float(env.dt),
             "physics_dt": float(cfg.sim.dt),
             "decimation": int(cfg.control.decimation),
-            "note": "a = clip(policy output, -clip_actions, clip_actions) once per control step; tau once per "
-                    "physics step (decimation physics steps per control step)",
+            "note": "a and target once per control step, tau once per physics step (decimation physics steps "
+                    "per control step)",
         },
         "observations": observations,
         "commands": commands,

@@ -1,8 +1,8 @@
 """A bundle's policy in plain MuJoCo: one world on the CPU, the C engine, numpy, onnxruntime, no torch.
 
 ``MujocoRobot`` runs the contract's control loop on the bundle's MJCF: once per control step the policy's
-action is clipped and turned into joint targets; before each of the ``decimation`` physics steps the PD law
-(or the velocity / torque law) computes the torques from the joint state of that step, clipped to the limits,
+action is clipped and turned into joint targets; before each of the ``decimation`` physics steps the law of the
+env (``actuators.control_law``, on the contract's parameters) computes the torques from that step's joint state,
 into the torque motors. Observations are the contract's terms (``observations.TERMS``) times their scales,
 clipped. ``Perturbation`` changes the world the policy meets: friction, added base mass, latency of the
 targets, pushes.
@@ -16,6 +16,7 @@ import dataclasses
 import mujoco
 import numpy as np
 
+from legged_lab.actuators.control_law import ControlLaw
 from legged_lab.deploy.bundle import Bundle, BundleError
 from legged_lab.deploy.ground import GroundHeight
 from legged_lab.deploy.observations import TERMS, RobotState, scan_points_world
@@ -94,11 +95,13 @@ class MujocoRobot:
         ids = [self._id(mujoco.mjtObj.mjOBJ_JOINT, name, "joint") for name in self.joint_names]
         self.qpos_adr, self.dof_adr = m.jnt_qposadr[ids], m.jnt_dofadr[ids]
         self.actuator_ids = [self._id(mujoco.mjtObj.mjOBJ_ACTUATOR, name, "actuator") for name in self.joint_names]
-        self.default_pos, self.kp, self.kd = (_array(joints[k]) for k in ("default_pos", "stiffness", "damping"))
-        self.torque_limit = _array(joints["torque_limit"])
         ctl = c["control"]
-        self.control_type, self.action_scale = ctl["type"], ctl["action_scale"]
-        self.clip_actions, self.decimation, self.physics_dt = ctl["clip_actions"], ctl["decimation"], ctl["physics_dt"]
+        self.law = ControlLaw(control_type=ctl["type"], action_scale=ctl["action_scale"],
+                              clip_actions=ctl["clip_actions"], physics_dt=ctl["physics_dt"],
+                              default_pos=_array(joints["default_pos"]), kp=_array(joints["stiffness"]),
+                              kd=_array(joints["damping"]), torque_limit=_array(joints["torque_limit"]))
+        self.default_pos, self.torque_limit = self.law.default_pos, self.law.torque_limit
+        self.decimation, self.physics_dt = ctl["decimation"], ctl["physics_dt"]
         self.dt = ctl["dt"]
         if abs(m.opt.timestep - self.physics_dt) > 1e-5 * self.physics_dt:  # (MJCF keeps 6 digits)
             raise BundleError(f"{bundle.scene_path.name} steps {m.opt.timestep} s but the contract's physics_dt is "
@@ -154,7 +157,7 @@ class MujocoRobot:
         self.last_actions = np.zeros(n)
         self.last_qvel = np.zeros(n)
         self.torques = np.zeros(n)
-        self.target = self._targets(np.zeros(n))
+        self.target = self.law.targets(np.zeros(n))
         self.pending: collections.deque = collections.deque()  # (physics step due, targets) under latency
         self.physics_steps = self.control_steps = 0
         mujoco.mj_forward(m, d)
@@ -182,27 +185,18 @@ class MujocoRobot:
         obs = np.concatenate([term.raw(s) * scale for term, scale in self.terms])
         return np.clip(obs, -self.obs_clip, self.obs_clip).astype(np.float32)
 
-    def _targets(self, actions: np.ndarray) -> np.ndarray:
-        scaled = actions * self.action_scale
-        return scaled + self.default_pos if self.control_type == "P" else scaled
-
     def _torques(self, target: np.ndarray) -> np.ndarray:
         d = self.data
         q, qd = d.qpos[self.qpos_adr], d.qvel[self.dof_adr]
-        if self.control_type == "P":
-            tau = self.kp * (target - q) - self.kd * qd
-        elif self.control_type == "V":
-            tau = self.kp * (target - qd) - self.kd * (qd - self.last_qvel) / self.physics_dt
-        else:
-            tau = target
+        tau = self.law.torques(target, q, qd, self.last_qvel)
         self.last_qvel = qd.copy()
-        return np.clip(tau, -self.torque_limit, self.torque_limit)
+        return tau
 
     def step(self, actions: np.ndarray) -> None:
         """One control step: clip the actions, set the targets (after the latency), decimation physics steps."""
         m, d = self.model, self.data
-        actions = np.clip(np.asarray(actions, dtype=np.float64), -self.clip_actions, self.clip_actions)
-        self.pending.append((self.physics_steps + self.latency_steps, self._targets(actions)))
+        actions = self.law.actions(np.asarray(actions, dtype=np.float64))
+        self.pending.append((self.physics_steps + self.latency_steps, self.law.targets(actions)))
         for _ in range(self.decimation):
             while self.pending and self.pending[0][0] <= self.physics_steps:
                 self.target = self.pending.popleft()[1]

@@ -25,7 +25,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from legged_lab.actuators import CONTROL_TYPES, JointDrive, make_actuator
+from legged_lab.actuators import CONTROL_TYPES, JointDrive, control_law, make_actuator
 from legged_lab.algorithms.rsl_rl_compat import VecEnv
 from legged_lab.envs.base.legged_robot_config import ENV_RULES, LeggedRobotCfg
 from legged_lab.envs.base.state_kernels import BaseFrame, Terminations
@@ -463,15 +463,14 @@ class LeggedRobot(VecEnv):
         return self.obs_dict, self.extras["log"], self.time_out_buf
 
     def _apply_actions(self, actions: torch.Tensor) -> None:
-        clip = self.cfg.normalization.clip_actions
-        self.actions.copy_(torch.clamp(actions, -clip, clip))
+        """The control law's action (the policy's output clipped) and the actuator's joint targets from it."""
+        self.actions.copy_(control_law.clip(actions, self.cfg.normalization.clip_actions))
         self.actuator.target.copy_(self._joint_targets(self.actions))
 
     def _joint_targets(self, actions: torch.Tensor) -> torch.Tensor:
-        scaled = actions * self.cfg.control.action_scale
-        if self.cfg.control.control_type == "P":
-            return scaled + self.default_dof_pos
-        return scaled
+        """The control law's joint targets of (clipped) actions."""
+        control = self.cfg.control
+        return control_law.TARGETS[control.control_type](actions, control.action_scale, self.default_dof_pos)
 
     def _simulate(self) -> None:
         """One control step: decimation physics steps, each with the actuator's torques for its own state.
