@@ -2,11 +2,12 @@
 
 Once per control step the policy's output is clipped to +-clip_actions and becomes the joints' target
 (``TARGETS`` by control type); once per physics step the target and that step's joint state become the torque
-(``TORQUES``), clipped to the torque limits. The laws are plain arithmetic on per-joint values, so one definition
-serves every path: torch tensors in the env and the "pd_torch" actuator, numpy arrays in plain MuJoCo
-(``deploy.MujocoRobot``), warp functions in the default "pd" kernel (``actuators/pd.py``); ``describe`` writes the
-policy bundle's text of the law from their source. tests/test_control_law.py holds every path to these
-definitions on random inputs, MuJoCo's own position and velocity actuators (``deploy/scene.py``) included.
+(``TORQUES``), clipped to the torque limits. The laws are plain arithmetic on per-joint values (float literals
+only, for warp's compiler), so one definition serves every path: torch tensors in the env and the "pd_torch"
+actuator, numpy arrays in plain MuJoCo (``deploy.MujocoRobot``), warp functions in the default "pd" kernel
+(``actuators/pd.py``); ``describe`` writes the policy bundle's text of the law from their source.
+tests/test_control_law.py holds every path to these definitions on random inputs, MuJoCo's own position and
+velocity actuators (``deploy/scene.py``) included.
 """
 
 from __future__ import annotations
