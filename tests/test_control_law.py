@@ -132,7 +132,7 @@ def test_the_envs_action_step_sets_the_laws_targets(control_type, seed):
     assert_close(env.actuator.target, case.targets, "targets")
 
 
-def stand_in_sim(case: Case) -> types.SimpleNamespace:
+def stand_in_sim() -> types.SimpleNamespace:
     """The simulator's torch views an actuator reads and writes: a free joint's 7 qpos / 6 qvel first."""
     return types.SimpleNamespace(qpos=torch.zeros(WORLDS, 7 + JOINTS), qvel=torch.zeros(WORLDS, 6 + JOINTS),
                                  ctrl=torch.zeros(WORLDS, JOINTS), wp_device="cpu")
@@ -149,7 +149,7 @@ def test_the_pd_actuators_give_the_laws_torques(actuator, control_type, seed):
                        kd=t(law.kd), torque_limit=t(law.torque_limit), physics_dt=law.physics_dt,
                        qpos_adr=torch.arange(7, 7 + JOINTS), dof_adr=torch.arange(6, 6 + JOINTS))
     act = make_actuator(actuator, drive, WORLDS, CPU, LeggedRobotCfg().control)
-    sim = stand_in_sim(case)
+    sim = stand_in_sim()
     sim.qvel[:, 6:] = t(case.qd_last)
     act.apply(sim)  # the substep before: its velocity is the V law's qd_last
     act.target[:] = t(case.targets)
