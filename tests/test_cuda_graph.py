@@ -1,6 +1,8 @@
 """legged_lab.utils.cuda_graph's bookkeeping on the CPU, with a stand-in for the CUDA capture (a replay that reruns
 the recorded function, which is what a graph replay does): eager warm-up, static inputs, copies of the outputs,
-rebound attributes. The CUDA graphs themselves are checked against eager runs on a GPU in test_graph_step.py."""
+tensor attributes that keep their tensor; and the rules of which config values stay live once an env is built
+(LiveValues over a sealed config). The CUDA graphs themselves are checked against eager runs on a GPU in
+test_graph_step.py."""
 
 from __future__ import annotations
 
@@ -34,7 +36,9 @@ def fake_capture(monkeypatch):
 
 
 class _Counter:
-    """A stage over persistent state: total += inputs, and a rebindable step count."""
+    """A stage over persistent state: total += inputs, and a step count that callers may assign."""
+
+    count = cuda_graph.StaticTensor()
 
     def __init__(self):
         self.total = torch.zeros(3)
@@ -50,7 +54,7 @@ class _Counter:
 
 def _stage(counter, enabled=True):
     return cuda_graph.CapturedStage(counter.step, "the counter", "x.capture", torch.device("cuda"), None, enabled,
-                                    inputs=(torch.zeros(3),), rebindable=((counter, "count"),))
+                                    inputs=(torch.zeros(3),))
 
 
 def test_a_stage_runs_eagerly_first_then_is_captured_once_and_replayed_on_static_inputs(fake_capture):
@@ -70,16 +74,18 @@ def test_a_stage_runs_eagerly_first_then_is_captured_once_and_replayed_on_static
     assert [int(o["count"]) for o in outputs] == [2, 3, 4]
 
 
-def test_a_replaced_attribute_reaches_the_tensor_the_graph_reads(fake_capture):
+def test_an_assigned_static_tensor_reaches_the_tensor_the_graph_reads(fake_capture):
     counter = _Counter()
     stage = _stage(counter)
     stage(torch.ones(3))
     stage(torch.ones(3))  # captured with counter.count
     captured = counter.count
     counter.count = torch.tensor(7)  # rsl-rl's env.episode_length_buf = torch.randint_like(...)
+    assert counter.count is captured and int(captured) == 7  # the values, copied into the same tensor
     out = stage(torch.ones(3))
-    assert counter.count is captured  # put back
     assert int(out["count"]) == 8 and int(captured) == 8
+    counter.count += 1  # an in-place update assigns the same tensor back
+    assert counter.count is captured and int(captured) == 9
 
 
 def test_a_disabled_stage_always_runs_eagerly(fake_capture):

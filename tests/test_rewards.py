@@ -10,7 +10,9 @@ import math
 
 import pytest
 import torch
-from conftest import DEFAULT_POSE, T, close, load_benchmark
+from conftest import DEFAULT_POSE, T, clean, close, load_benchmark
+
+from legged_lab.utils.config import ConfigError
 
 DT = 0.02  # control.decimation 4 x sim.dt 0.005
 
@@ -296,19 +298,18 @@ def test_compute_reward_sums_scaled_terms(env):
     close(env.rew_buf, [0.02995, 0.03, 0.02 * math.exp(-1) + 0.01, 0.0], atol=1e-7)
 
 
-def test_compute_reward_without_clipping(env, monkeypatch):
-    monkeypatch.setattr(env.cfg.rewards, "only_positive_rewards", False)
+def test_compute_reward_without_clipping(make_anymal):
+    env = clean(make_anymal(4, rewards__only_positive_rewards=False))  # fixed once built: set before
     _neutral_state(env)
     env.base_lin_vel[3] = T([1, 0, 1])
     env.compute_reward()
     close(env.rew_buf, [0.03, 0.03, 0.03, -0.01], atol=1e-7)
 
 
-def test_termination_is_added_after_clipping(env, monkeypatch):
+def test_termination_is_added_after_clipping(make_anymal):
     # anymal_flat has termination = -0.0 (inactive); give it a scale of -1 (x dt = -0.02).
-    monkeypatch.setitem(env.reward_scales, "termination", -0.02)
-    termination_sums = env.episode_sum_matrix[:, -1]  # termination's column exists even at scale 0
-    termination_sums.zero_()
+    env = clean(make_anymal(4, rewards__scales__termination=-1.0))
+    termination_sums = env.episode_sum_matrix[:, -1]  # termination's column
     _neutral_state(env)
     env.base_lin_vel[2:4] = T([1, 0, 1])  # worlds 2 and 3: sum -0.01 before clipping
     env.reset_buf[:] = torch.tensor([0, 1, 1, 1])
@@ -317,6 +318,32 @@ def test_termination_is_added_after_clipping(env, monkeypatch):
     # world 1: 0.03 - 0.02; world 2: clip(-0.01) = 0, then - 0.02; world 3: clip(-0.01) = 0.
     close(env.rew_buf, [0.03, 0.01, -0.02, 0.0], atol=1e-7)
     close(termination_sums, [0, -0.02, -0.02, 0], atol=1e-7)
+    env.cfg.rewards.scales.termination = -2.0  # live: the next reward reads it
+    env.compute_reward()
+    close(termination_sums, [0, -0.06, -0.06, 0], atol=1e-7)
+
+
+def test_reward_values_set_after_the_build_reach_the_next_step(env):
+    """A reward parameter and a reward scale set on the built env's config change the next step's reward
+    (device values the step reads, captured or not); a value the step reads once is refused in one line."""
+    rewards = env.cfg.rewards
+    try:
+        rewards.tracking_sigma = 0.5  # 0.25 when built
+        rewards.scales.tracking_lin_vel = 2.0  # 1.0 when built
+        env.step(torch.zeros(4, 12))
+        assert not env.reset_buf.any()
+        error = torch.sum(torch.square(env.commands[:, :2] - env.base_lin_vel[:, :2]), dim=1)
+        assert error.min() > 0.01  # so that sigma 0.25 and 0.5 pay clearly apart
+        expected = 2.0 * DT * torch.exp(-error / 0.5)
+        torch.testing.assert_close(env.step_rewards["tracking_lin_vel"], expected, rtol=1e-5, atol=1e-7)
+    finally:
+        rewards.tracking_sigma, rewards.scales.tracking_lin_vel = 0.25, 1.0
+    assert env.reward_scales["tracking_lin_vel"] == pytest.approx(DT)
+    with pytest.raises(ConfigError) as raised:
+        rewards.only_positive_rewards = False
+    assert str(raised.value) == ("rewards.only_positive_rewards is fixed when the env is built (the captured env "
+                                 "step, sim.capture_env_step, reads it once): set it before building the env")
+    assert rewards.only_positive_rewards is True
 
 
 def test_episode_sums_move_to_last_episode_on_reset(env):

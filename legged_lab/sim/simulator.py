@@ -47,6 +47,7 @@ import mujoco_warp as mjw  # noqa: E402
 
 from legged_lab.sim import hfield_contacts  # noqa: E402
 from legged_lab.sim.options import adapt_to_mujoco_warp  # noqa: E402
+from legged_lab.utils.cuda_graph import share_stream_with_warp  # noqa: E402
 
 
 @wp.kernel
@@ -172,10 +173,7 @@ class Simulator:
         self.model_fields = {name: t(getattr(self.m, name)) for name in per_world_fields}
 
         if self.wp_device.is_cuda:
-            # One stream for warp and torch: torch ops and warp launches run in the order they are issued,
-            # eagerly and inside a captured CUDA graph alike.
-            torch.cuda.set_device(self.device)
-            torch.cuda.set_stream(wp.stream_to_torch(wp.get_stream(self.wp_device)))
+            share_stream_with_warp(self.wp_device, self.device)  # what a captured step's order relies on
 
     # ----------------------------------------------------------------------------------------------
     @property

@@ -3,7 +3,8 @@
 A config is a class whose attributes are values or nested classes. A robot overrides a few fields
 by subclassing the base config and its nested classes (``class rewards(LeggedRobotCfg.rewards)``).
 Instantiating a config instantiates every nested class, so each instance owns its values and
-overrides on one instance never leak into the class or into another run.
+overrides on one instance never leak into the class or into another run. A built env seals its config
+(``seal``): from then on an assignment goes through the env's rules of which values may still change.
 """
 
 from __future__ import annotations
@@ -11,7 +12,8 @@ from __future__ import annotations
 import ast
 import difflib
 import inspect
-from typing import Any
+import weakref
+from typing import Any, Protocol
 
 from legged_lab.utils.errors import UserError
 
@@ -158,6 +160,12 @@ def _check_type(path: str, current: Any, value: Any) -> Any:
     )
 
 
+def typed_value(path: str, current: Any, value: Any) -> Any:
+    """``value`` as the type of the config value ``path`` holds now (``current``): an int for a float field
+    becomes a float, a list for a tuple field a tuple; a value of another type is a ConfigError."""
+    return _check_type(path, current, value)
+
+
 def set_by_path(root: Any, path: str, value: Any) -> None:
     """Set ``root.a.b.c = value`` for ``path='a.b.c'``, type-checked against the current value.
 
@@ -244,3 +252,150 @@ def apply_overrides(env_cfg: Any, train_cfg: Any, overrides: list[str]) -> None:
                 near = difflib.get_close_matches(key, all_paths(env_cfg) + all_paths(train_cfg), n=3, cutoff=0.5)
                 hint = f"; did you mean {', '.join(near)}?" if near else ""
                 raise ConfigError(f"unknown config key '{key}'{hint}")
+
+
+# ---------------------------------------------------------------------------------------------
+# sealed configs: what may change once an env is built from a config
+class SealGuard(Protocol):
+    """The rules a sealed config's assignments go through (legged_lab.utils.cuda_graph.LiveValues)."""
+
+    def check(self, path: str) -> None:
+        """Raise a ConfigError unless the value ``path`` may be set now."""
+
+    def changed(self, path: str) -> None:
+        """The value ``path`` was set: check it and apply it (a ConfigError puts the old value back)."""
+
+
+def seal(cfg: Any, guard: SealGuard) -> None:
+    """From now on an assignment to a value of ``cfg`` or of its sections goes through ``guard``:
+    ``guard.check(path)`` refuses a value that may not change; one that may is type-checked against the value
+    it replaces (``typed_value``), stored, and handed to ``guard.changed(path)``. Lists and dicts of a sealed
+    config refuse changes in place (a live one is assigned whole). Sealing a config again (a second env built
+    from it) adds that env's guard; a guard that is gone (its env was collected) no longer counts, and a config
+    left with none takes any value. A copy of a sealed config (copy.deepcopy, pickle) is an ordinary config."""
+    _seal_section(cfg, "", weakref.ref(guard))
+
+
+_SEAL = "_sealed_by"  # a sealed section's (list of weak references to guards, its path prefix)
+_SEALED_CLASSES: dict[type, type] = {}
+
+
+def _seal_section(section: Any, prefix: str, guard: weakref.ref) -> None:
+    sealed = section.__dict__.get(_SEAL)
+    guards = sealed[0] if sealed else []
+    guards.append(guard)
+    for key, value in _fields(section).items():
+        path = prefix + key
+        if _is_section(value) and hasattr(value, "__dict__"):
+            _seal_section(value, path + ".", guard)
+        elif isinstance(value, (list, dict)) and not isinstance(value, (_SealedList, _SealedDict)):
+            object.__setattr__(section, key, _sealed_value(value, path, guards))
+    object.__setattr__(section, _SEAL, (guards, prefix))
+    if not isinstance(section, _Sealed):
+        object.__setattr__(section, "__class__", _sealed_class(type(section)))
+
+
+def _live_guards(guards: list[weakref.ref]) -> list[SealGuard]:
+    alive = [ref() for ref in guards]
+    return [guard for guard in alive if guard is not None]
+
+
+class _Sealed:
+    """Mixed into a sealed section's class: assignments go through the guards."""
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        guards, prefix = self.__dict__[_SEAL]
+        live = _live_guards(guards)
+        if name.startswith("_") or not live:
+            object.__setattr__(self, name, value)
+            return
+        path = prefix + name
+        for guard in live:
+            guard.check(path)
+        old = getattr(self, name)
+        if _is_section(old):
+            raise ConfigError(f"{path} is a config section: set its values one by one")
+        object.__setattr__(self, name, _sealed_value(typed_value(path, old, value), path, guards))
+        try:
+            for guard in live:
+                guard.changed(path)
+        except ConfigError:
+            object.__setattr__(self, name, old)
+            raise
+
+    def __delattr__(self, name: str) -> None:
+        guards, prefix = self.__dict__[_SEAL]
+        for guard in _live_guards(guards):
+            guard.check(prefix + name)
+        object.__delattr__(self, name)
+
+    def __reduce_ex__(self, protocol: int):
+        state = {key: value for key, value in self.__dict__.items() if key != _SEAL}
+        return _unsealed_instance, (type(self).__mro__[2],), state
+
+
+def _unsealed_instance(cls: type) -> Any:
+    return cls.__new__(cls)
+
+
+def _sealed_class(cls: type) -> type:
+    """``cls`` with _Sealed's assignment rules, under the same name."""
+    if cls not in _SEALED_CLASSES:
+        _SEALED_CLASSES[cls] = type(cls.__name__, (_Sealed, cls), {
+            "__module__": cls.__module__, "__qualname__": cls.__qualname__, "__doc__": cls.__doc__})
+    return _SEALED_CLASSES[cls]
+
+
+def _sealed_value(value: Any, path: str, guards: list[weakref.ref]) -> Any:
+    if isinstance(value, list):
+        sealed = _SealedList(_sealed_value(v, f"{path}[{i}]", guards) for i, v in enumerate(value))
+    elif isinstance(value, dict):
+        sealed = _SealedDict({k: _sealed_value(v, f"{path}.{k}", guards) for k, v in value.items()})
+    else:
+        return value
+    sealed._sealed_by = (guards, path)
+    return sealed
+
+
+def _refuse_in_place(container: Any) -> None:
+    guards, path = container._sealed_by
+    live = _live_guards(guards)
+    for guard in live:
+        guard.check(path)
+    if live:
+        raise ConfigError(f"{path} cannot be changed in place once the env is built: assign it whole "
+                          f"({path} = ...)")
+
+
+def _guarded(method):
+    def guarded(self, *args, **kwargs):
+        if getattr(self, "_sealed_by", None) is not None:
+            _refuse_in_place(self)
+        return method(self, *args, **kwargs)
+    guarded.__name__ = method.__name__
+    return guarded
+
+
+class _SealedList(list):
+    """A list of a sealed config: refuses changes in place while its config's env lives; copies are lists."""
+
+    _sealed_by = None
+
+    def __reduce_ex__(self, protocol: int):
+        return list, (list(self),)
+
+
+class _SealedDict(dict):
+    """A dict of a sealed config: refuses changes in place while its config's env lives; copies are dicts."""
+
+    _sealed_by = None
+
+    def __reduce_ex__(self, protocol: int):
+        return dict, (dict(self),)
+
+
+for _name in ("__setitem__", "__delitem__", "__iadd__", "__imul__", "append", "extend", "insert", "pop", "remove",
+              "clear", "sort", "reverse"):
+    setattr(_SealedList, _name, _guarded(getattr(list, _name)))
+for _name in ("__setitem__", "__delitem__", "__ior__", "clear", "pop", "popitem", "setdefault", "update"):
+    setattr(_SealedDict, _name, _guarded(getattr(dict, _name)))

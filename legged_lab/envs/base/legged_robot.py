@@ -46,7 +46,7 @@ from legged_lab.robots.description import ROOT_BODY, build_robot
 from legged_lab.sim.simulator import Simulator
 from legged_lab.terrains import HeightLookup
 from legged_lab.utils.config import ConfigError, choice, class_to_dict
-from legged_lab.utils.cuda_graph import CapturedStage
+from legged_lab.utils.cuda_graph import CapturedStage, LiveValues, StaticTensor
 from legged_lab.utils.math import quat_rotate, random_quat, where_into, wrap_to_pi, yaw_from_quat
 from legged_lab.utils.startup import STARTUP
 from legged_lab.utils.validation import check_device, check_values
@@ -114,6 +114,8 @@ class LeggedRobot(VecEnv):
     # per-episode quantity, its unit, the default threshold of its mean over the evaluated episodes), checked
     # against what evaluation reports when the env is built.
     evaluation_measure: tuple[str, str, float] | None = None
+    # rsl-rl assigns a new tensor (random initial lengths); the captured step goes on reading this one
+    episode_length_buf = StaticTensor()
 
     def __init__(self, cfg: LeggedRobotCfg, device: str = "cpu") -> None:
         check_device(device)
@@ -123,6 +125,8 @@ class LeggedRobot(VecEnv):
                               f"column), not {cfg.commands.num_commands}: set num_commands=4 or heading_command=False")
         self.cfg = cfg
         self.device = torch.device(device if device != "cuda" else "cuda:0")
+        # the config values that stay live once the env is built (_declare_live_values); the rest is sealed
+        self.live = LiveValues(cfg, self.device, rules=self.config_rules)
         self.num_envs = int(cfg.env.num_envs)
         self.dt = cfg.control.decimation * cfg.sim.dt
         self.max_episode_length_s = cfg.env.episode_length_s
@@ -159,6 +163,8 @@ class LeggedRobot(VecEnv):
         with STARTUP.phase("first reset"):  # its kernels load (or compile) here
             self.reset()
         self._curriculum_ready.fill_(True)  # the first reset places robots; later ones update the curriculum
+        self._declare_live_values()
+        self.live.seal()
 
     # ---------------------------------------------------------------------------------------------
     # set-up
@@ -244,10 +250,9 @@ class LeggedRobot(VecEnv):
         self.last_actions = torch.zeros_like(self.actions)
         self.last_dof_vel = torch.zeros(n, self.num_dof, device=dev)
         self.commands = torch.zeros(n, self.cfg.commands.num_commands, device=dev)
-        r = self.cfg.commands.ranges
-        bounds = torch.tensor([r.lin_vel_x, r.lin_vel_y, r.ang_vel_yaw, r.heading], device=dev)
-        bounds = bounds[: self.commands.shape[1]]
-        self._command_low, self._command_span = bounds[:, 0], bounds[:, 1] - bounds[:, 0]
+        # low, span of each command column, and the yaw-rate range the heading command is clipped to
+        self._command_ranges = self._command_range_tensors()
+        self._command_low, self._command_span, self._yaw_rate_low, self._yaw_rate_high = self._command_ranges
         self.rew_buf = torch.zeros(n, device=dev)
         self.reset_buf = torch.ones(n, dtype=torch.long, device=dev)
         self.time_out_buf = torch.zeros(n, dtype=torch.bool, device=dev)
@@ -264,7 +269,9 @@ class LeggedRobot(VecEnv):
         self.extras: dict = {"log": {}, "time_outs": self.time_out_buf}
         self._terminations = Terminations(
             sim.qpos, sim.qvel, sim.deepest_penetration(), self.contact_forces, self.termination_contact_indices,
-            self.unstable, self.time_out_buf, self.reset_buf, self.unstable_resets, sim.wp_device)
+            self.episode_length_buf, self.max_episode_length, self.live.scalar("sim.unstable_speed"),
+            self.live.scalar("sim.unstable_penetration"), self.unstable, self.time_out_buf, self.reset_buf,
+            self.unstable_resets, sim.wp_device)
         self._init_terrain_buffers()
 
     def _init_terrain_buffers(self) -> None:
@@ -321,6 +328,7 @@ class LeggedRobot(VecEnv):
         # in a few batched ops. The dicts hold column views: episode_sums["torques"] is the matrix's.
         names = self.reward_names + ["termination"]
         self._reward_scale_vec = torch.tensor([self.reward_scales[k] for k in self.reward_names], device=self.device)
+        self._termination_scale = torch.tensor(self.reward_scales.get("termination", 0.0), device=self.device)
         shape = (self.num_envs, len(names))
         self.step_reward_matrix = torch.zeros(shape, device=self.device)
         self.episode_sum_matrix = torch.zeros(shape, device=self.device)
@@ -370,9 +378,52 @@ class LeggedRobot(VecEnv):
 
         # Per column of each group: the scale its term declares (the deploy bundle reads them too).
         self.observation_scales = {group: columns(scales, group) for group in ("policy", "critic")}
-        self.noise_scale_vec = columns(noise, "policy") * self.cfg.noise.noise_level
+        self._noise_amplitudes = columns(noise, "policy")  # before noise.noise_level
+        self.noise_scale_vec = self._noise_amplitudes * self.cfg.noise.noise_level
         self.add_noise = self.cfg.noise.add_noise
         self.num_obs = int(self.noise_scale_vec.shape[0])
+
+    def _declare_live_values(self) -> None:
+        """The config values that may change once the env is built (utils.cuda_graph.LiveValues); the env seals
+        the others. On the device, read by the step at every call: the parameters and scales of the reward terms
+        in use, observation noise on/off and its level (when built with noise), the command ranges and the
+        bounds of an unstable world. On the host, at every step: pushes, the periodic checks, the viewer."""
+        live = self.live
+        for name in self.reward_scales:
+            for param in reward_params(type(self), name):
+                live.value(f"rewards.{param}")  # a number becomes a device scalar; any other value stays fixed
+        scales = class_to_dict(self.cfg.rewards.scales)
+        live.watch([f"rewards.scales.{name}" for name in self.reward_scales], self._refresh_reward_scales)
+        for name in scales:
+            if name not in self.reward_scales:
+                live.fix(f"rewards.scales.{name}", "it was 0, so the step does not compute the term")
+        if self.add_noise:
+            live.watch(("noise.add_noise", "noise.noise_level"), self._refresh_noise)
+        else:
+            live.fix("noise.add_noise", "it was False, so the step adds no noise")
+        live.watch(("commands.ranges",), self._refresh_command_ranges)
+        live.host("domain_rand.push_robots", "domain_rand.max_push_vel_xy", "sim.overflow_check_interval", "viewer")
+
+    def _refresh_reward_scales(self) -> None:
+        scales = self.cfg.rewards.scales
+        for name in self.reward_scales:
+            self.reward_scales[name] = float(getattr(scales, name)) * self.dt
+        self._reward_scale_vec.copy_(torch.tensor([self.reward_scales[k] for k in self.reward_names]))
+        self._termination_scale.fill_(self.reward_scales.get("termination", 0.0))
+
+    def _refresh_noise(self) -> None:
+        level = self.cfg.noise.noise_level if self.cfg.noise.add_noise else 0.0
+        self.noise_scale_vec.copy_(self._noise_amplitudes * level)
+
+    def _command_range_tensors(self) -> tuple[torch.Tensor, ...]:
+        r = self.cfg.commands.ranges
+        bounds = torch.tensor([r.lin_vel_x, r.lin_vel_y, r.ang_vel_yaw, r.heading], device=self.device)
+        used = bounds[: self.commands.shape[1]]
+        return used[:, 0], used[:, 1] - used[:, 0], bounds[2, 0].clone(), bounds[2, 1].clone()
+
+    def _refresh_command_ranges(self) -> None:
+        for tensor, value in zip(self._command_ranges, self._command_range_tensors(), strict=True):
+            tensor.copy_(value)
 
     def _check_evaluation_measure(self) -> None:
         """The class's evaluation_measure names a quantity that evaluation reports: a misspelling fails when the
@@ -422,14 +473,11 @@ class LeggedRobot(VecEnv):
     def _init_stages(self) -> None:
         """The step's and the reset's device work, each one CUDA graph on CUDA with sim.capture_env_step."""
         capture = bool(self.cfg.sim.capture_env_step)
-        # rsl-rl replaces episode_length_buf (random initial lengths) after the graphs may have been captured.
-        rebindable = ((self, "episode_length_buf"),)
         self._step_stage = CapturedStage(
             self._device_step, "the env step", "sim.capture_env_step", self.device, self.sim.wp_device, capture,
-            inputs=(self.actions,), rebindable=rebindable)
+            inputs=(self.actions,))
         self._reset_stage = CapturedStage(
-            self._reset_all, "the env reset", "sim.capture_env_step", self.device, self.sim.wp_device, capture,
-            rebindable=rebindable)
+            self._reset_all, "the env reset", "sim.capture_env_step", self.device, self.sim.wp_device, capture)
 
     def _reset_all(self) -> tuple[TensorDict, dict]:
         self.reset_idx(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
@@ -512,9 +560,8 @@ class LeggedRobot(VecEnv):
         if self.cfg.commands.heading_command:
             forward = quat_rotate(self.base_quat, self.forward_vec)
             heading = torch.atan2(forward[:, 1], forward[:, 0])
-            lo, hi = self.cfg.commands.ranges.ang_vel_yaw
-            self.commands[:, 2] = torch.clamp(
-                self.cfg.commands.heading_stiffness * wrap_to_pi(self.commands[:, 3] - heading), lo, hi)
+            self.commands[:, 2] = torch.clamp(self.cfg.commands.heading_stiffness * wrap_to_pi(
+                self.commands[:, 3] - heading), self._yaw_rate_low, self._yaw_rate_high)
 
     def _resample_commands(self, mask: torch.Tensor) -> None:
         """New commands, uniform in their ranges, for the worlds in mask; small xy commands become zero.
@@ -536,9 +583,7 @@ class LeggedRobot(VecEnv):
         sim.unstable_penetration), which ends its episode without a time-out and is counted in unstable_resets.
         One warp kernel (state_kernels.Terminations)."""
         self.sim.deepest_penetration()  # refills the per-world buffer that the kernel reads
-        bounds = self.cfg.sim
-        self._terminations(self.episode_length_buf, self.max_episode_length, bounds.unstable_speed,
-                           bounds.unstable_penetration)
+        self._terminations()
 
     def compute_reward(self) -> None:
         """Scaled terms into step_reward_matrix, their sum into rew_buf, and into the episode sums."""
@@ -553,7 +598,7 @@ class LeggedRobot(VecEnv):
         if self.cfg.rewards.only_positive_rewards:
             self.rew_buf.clamp_(min=0.0)
         if "termination" in self.reward_scales:
-            rew = self._reward_termination() * self.reward_scales["termination"]
+            rew = self._reward_termination() * self._termination_scale
             self.rew_buf += rew
             self.step_reward_matrix[:, n_terms] = rew
         self.episode_sum_matrix += self.step_reward_matrix

@@ -35,10 +35,12 @@ def _base_frame_kernel(root_quat: wp.array2d(dtype=float), lin_vel_w: wp.array2d
 def _termination_kernel(qpos: wp.array2d(dtype=float), qvel: wp.array2d(dtype=float),
                         deepest_penetration: wp.array(dtype=float), contact_forces: wp.array3d(dtype=float),
                         contact_bodies: wp.array(dtype=wp.int64), episode_length: wp.array(dtype=wp.int64),
-                        max_episode_length: wp.int64, unstable_speed: float, unstable_penetration: float,
+                        max_episode_length: wp.int64, unstable_speed_bound: wp.array(dtype=float),
+                        unstable_penetration_bound: wp.array(dtype=float),
                         unstable: wp.array(dtype=wp.bool), time_out: wp.array(dtype=wp.bool),
                         reset: wp.array(dtype=wp.int64), unstable_count: wp.array(dtype=wp.int64)):
     i = wp.tid()
+    unstable_speed, unstable_penetration = unstable_speed_bound[0], unstable_penetration_bound[0]
     # NaN fails every "<": a non-finite velocity or penetration counts as unstable
     stable = int(0)
     if deepest_penetration[i] < unstable_penetration:
@@ -89,26 +91,24 @@ class BaseFrame:
 class Terminations:
     """legged_gym's terminations (a force over 1 N on a termination body, the episode's time-out) and the
     unstable worlds (a non-finite position, a speed or a penetration out of bounds), in one launch: writes
-    ``unstable``, ``time_out`` and ``reset`` and adds the unstable worlds to ``unstable_count``."""
+    ``unstable``, ``time_out`` and ``reset`` and adds the unstable worlds to ``unstable_count``.
+
+    ``max_episode_length`` is fixed (the launch passes it as a number); the bounds of an unstable world are
+    0-d device tensors the kernel reads at every launch (live config values, utils.cuda_graph.LiveValues).
+    ``episode_length`` must stay the same tensor (utils.cuda_graph.StaticTensor)."""
 
     def __init__(self, qpos: torch.Tensor, qvel: torch.Tensor, deepest_penetration: torch.Tensor,
-                 contact_forces: torch.Tensor, contact_bodies: torch.Tensor, unstable: torch.Tensor,
-                 time_out: torch.Tensor, reset: torch.Tensor, unstable_count: torch.Tensor,
+                 contact_forces: torch.Tensor, contact_bodies: torch.Tensor, episode_length: torch.Tensor,
+                 max_episode_length: int, unstable_speed: torch.Tensor, unstable_penetration: torch.Tensor,
+                 unstable: torch.Tensor, time_out: torch.Tensor, reset: torch.Tensor, unstable_count: torch.Tensor,
                  device: wp.context.Device) -> None:
         self.device = device
         self.num_worlds = qpos.shape[0]
         self._contact_bodies = contact_bodies.to(torch.int64)  # kept: the warp view below is of its memory
-        self._state = [_view(qpos), _view(qvel), _view(deepest_penetration), _view(contact_forces),
-                       _view(self._contact_bodies)]
-        self._outputs = [_view(unstable), _view(time_out), _view(reset), _view(unstable_count)]
-        self._episode_length: torch.Tensor | None = None
-        self._episode_length_wp = None
+        self._inputs = [_view(qpos), _view(qvel), _view(deepest_penetration), _view(contact_forces),
+                        _view(self._contact_bodies), _view(episode_length), wp.int64(max_episode_length),
+                        _view(unstable_speed), _view(unstable_penetration),
+                        _view(unstable), _view(time_out), _view(reset), _view(unstable_count)]
 
-    def __call__(self, episode_length: torch.Tensor, max_episode_length: int, unstable_speed: float,
-                 unstable_penetration: float) -> None:
-        # rsl-rl replaces the env's episode-length buffer (random initial lengths): follow it
-        if episode_length is not self._episode_length:
-            self._episode_length, self._episode_length_wp = episode_length, _view(episode_length)
-        bounds = [wp.int64(max_episode_length), float(unstable_speed), float(unstable_penetration)]
-        wp.launch(_termination_kernel, dim=self.num_worlds, device=self.device,
-                  inputs=self._state + [self._episode_length_wp] + bounds + self._outputs)
+    def __call__(self) -> None:
+        wp.launch(_termination_kernel, dim=self.num_worlds, device=self.device, inputs=self._inputs)

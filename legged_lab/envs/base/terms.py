@@ -9,9 +9,11 @@ states what the env does around it, so that adding a term touches one place (plu
   its uniform noise (in the term's raw units: the env multiplies it by the scale and ``noise.noise_level``).
   The env scales, adds the policy group's noise and clips; the method returns the quantity itself.
 - ``@reward(params=..., buffers=..., feet=...)`` names the ``rewards.<param>`` fields the method receives
-  as keyword arguments (read from the config at every call), the per-world tensors it keeps between steps
-  (env attributes, allocated when the env is built and reset for the worlds that reset), and whether it
-  reads the feet (``asset.foot_name``).
+  as keyword arguments, the per-world tensors it keeps between steps (env attributes, allocated when the env
+  is built and reset for the worlds that reset), and whether it reads the feet (``asset.foot_name``). A
+  number arrives as a 0-d tensor on the env's device, which a change of the config value after the env is
+  built updates in place, so the next step reads it, captured or not (``env.live``,
+  legged_lab.utils.cuda_graph.LiveValues); any other value arrives as it is and stays fixed.
 
 Observation terms may keep ``buffers`` too. A method without a decorator is a term as well (legged_gym's
 convention): an observation with scale 1 and no noise, a reward without parameters or state.
@@ -91,8 +93,7 @@ def reward(params: tuple[str, ...] | list[str] = (), buffers: dict[str, Buffer] 
 
         @functools.wraps(fn)
         def with_params(env):
-            rewards = env.cfg.rewards
-            return fn(env, **{name: getattr(rewards, name) for name in spec.params})
+            return fn(env, **{name: env.live.value(f"rewards.{name}") for name in spec.params})
 
         with_params.term_spec = spec
         return with_params
