@@ -1,6 +1,7 @@
 """CUDA graphs (GPU only, skipped without one): every task's env step makes no host sync and its captured step
-and reset (sim.capture_env_step) match the eager ones; evaluation replays the captured step; the captured PPO
-update (algorithm.capture_update) matches the eager one."""
+and reset (sim.capture_env_step) match the eager ones; config values set after the capture reach the replays
+(live ones) or are refused (fixed ones); evaluation replays the captured step; the captured PPO update
+(algorithm.capture_update) matches the eager one."""
 
 import contextlib
 import copy
@@ -14,6 +15,7 @@ from legged_lab.algorithms.rsl_rl_compat import losses_of
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.runs.runner import make_runner, restore_curriculum
 from legged_lab.task_registry import TaskOptions
+from legged_lab.utils.config import ConfigError
 
 pytestmark = pytest.mark.skipif(not torch.cuda.is_available(), reason="CUDA graphs need a GPU")
 
@@ -121,6 +123,39 @@ def test_rsl_rl_style_episode_length_assignment_reaches_the_graph():
     env.step(_actions(env))
     assert env.episode_length_buf is captured
     assert torch.all(env.episode_length_buf == 8)
+
+
+def test_config_values_set_after_the_capture_reach_the_replayed_step():
+    """A reward parameter and a reward scale set after the step was captured change the replayed step's reward
+    to the value computed by hand from its state; command ranges set after the reset was captured reach the
+    replayed reset; a value the graph reads once is refused in one line."""
+    env = _task_env("anymal_flat", capture=True)
+    _rollout(env, steps=3)  # the step: eager, captured, replayed; the reset: captured
+    assert env._step_stage.graph is not None and env._reset_stage.graph is not None
+    rewards = env.cfg.rewards
+    assert rewards.tracking_sigma == 0.25 and rewards.scales.tracking_lin_vel == 1.0
+    rewards.tracking_sigma = 0.5
+    rewards.scales.tracking_lin_vel = 2.0
+    with no_host_syncs():
+        env.step(_actions(env))
+    torch.cuda.synchronize()
+    kept = ~env.reset_buf.bool()  # a world that reset drew new commands after its reward
+    assert int(kept.sum()) >= 4
+    error = torch.sum(torch.square(env.commands[:, :2] - env.base_lin_vel[:, :2]), dim=1)
+    paid = env.step_rewards["tracking_lin_vel"][kept]
+    torch.testing.assert_close(paid, (2.0 * env.dt * torch.exp(-error / 0.5))[kept], rtol=1e-5, atol=1e-7)
+    assert not torch.allclose(paid, (env.dt * torch.exp(-error / 0.25))[kept])  # what the capture read
+
+    env.cfg.commands.ranges.lin_vel_x = [1.5, 1.5]
+    env.cfg.commands.ranges.lin_vel_y = [-0.5, -0.5]
+    with no_host_syncs():
+        env.reset()
+    torch.cuda.synchronize()
+    torch.testing.assert_close(env.commands[:, :2], torch.tensor([[1.5, -0.5]], device="cuda").expand(8, 2))
+
+    with pytest.raises(ConfigError, match=r"^rewards.only_positive_rewards is fixed when the env is built \(the "
+                                          r"captured env step, sim.capture_env_step, reads it once\): set it before"):
+        rewards.only_positive_rewards = False
 
 
 def test_evaluation_replays_the_captured_step_and_gets_the_eager_results():
