@@ -6,13 +6,19 @@ test_graph_step.py."""
 
 from __future__ import annotations
 
+import copy
+import gc
+import pickle
+import re
 from types import SimpleNamespace
 
 import pytest
 import torch
 
 from legged_lab.utils import cuda_graph
+from legged_lab.utils.config import BaseConfig, ConfigError
 from legged_lab.utils.errors import GraphCaptureError
+from legged_lab.utils.validation import POSITIVE
 
 
 @pytest.fixture
@@ -144,3 +150,101 @@ def test_a_failed_capture_on_a_device_named_by_a_string_releases_that_devices_ge
     with pytest.raises(GraphCaptureError, match="the PPO update"):
         cuda_graph.capture(lambda: None, "the PPO update", "algorithm.capture_update", "cuda:0")
     assert released == [torch.device("cuda:0")]
+
+
+# ---------------------------------------------------------------------------------------------
+# LiveValues: which config values a built env goes on reading
+class _TaskCfg(BaseConfig):
+    class rewards:
+        sigma = 0.25
+        clip = True
+        ranges = [0.0, 1.0]
+
+    class env:
+        checks = 4
+        table = {"x": 1.0}
+
+
+def _fixed(path: str) -> str:
+    return (f"^{re.escape(path)} is fixed when the env is built \\(the captured env step, sim.capture_env_step, "
+            "reads it once\\): set it before building the env$")
+
+
+def _sealed(cfg):
+    live = cuda_graph.LiveValues(cfg, "cpu", rules=[("rewards.sigma", POSITIVE)])
+    seen = []
+    live.watch(("rewards.ranges",), lambda: seen.append(list(cfg.rewards.ranges)))
+    live.host("env.checks")
+    live.seal()
+    return live, seen
+
+
+def test_a_live_value_set_on_the_sealed_config_reaches_its_device_tensor_and_a_fixed_one_is_refused():
+    cfg = _TaskCfg()
+    live = cuda_graph.LiveValues(cfg, "cpu", rules=[("rewards.sigma", POSITIVE)])
+    sigma = live.scalar("rewards.sigma")
+    live.host("env.checks")
+    live.seal()
+    assert live.live == ["env.checks", "rewards.sigma"] and float(sigma) == 0.25
+    cfg.rewards.sigma = 1  # an int for a float field: stored as a float, the same tensor refreshed
+    assert cfg.rewards.sigma == 1.0 and isinstance(cfg.rewards.sigma, float) and float(sigma) == 1.0
+    assert live.scalar("rewards.sigma") is sigma and live.value("rewards.sigma") is sigma
+    cfg.env.checks = 8
+    assert cfg.env.checks == 8
+    with pytest.raises(ConfigError, match=_fixed("rewards.clip")):
+        cfg.rewards.clip = False
+    with pytest.raises(ConfigError, match=_fixed("rewards")):
+        cfg.rewards = None
+    with pytest.raises(ConfigError, match=_fixed("env.table")):
+        cfg.env.table["x"] = 2.0  # in place, too
+    with pytest.raises(ConfigError, match=r"^rewards.sigma=-1.0 is not allowed: it must be a number > 0$"):
+        cfg.rewards.sigma = -1.0
+    with pytest.raises(ConfigError, match="must be float"):
+        cfg.rewards.sigma = "wide"
+    assert cfg.rewards.sigma == 1.0 and float(sigma) == 1.0 and cfg.rewards.clip and cfg.env.table == {"x": 1.0}
+    live.fix("env.checks", "the env counted them")
+    with pytest.raises(ConfigError, match=r"^env.checks is fixed when the env is built \(the env counted them\)"):
+        cfg.env.checks = 2
+
+
+def test_a_watched_value_refreshes_when_assigned_whole_and_refuses_changes_in_place():
+    cfg = _TaskCfg()
+    live, seen = _sealed(cfg)
+    cfg.rewards.ranges = (0.5, 2.0)  # a tuple for a list field: stored as a list
+    assert seen == [[0.5, 2.0]] and cfg.rewards.ranges == [0.5, 2.0] and type(cfg.rewards.ranges) is not tuple
+    with pytest.raises(ConfigError, match=r"^rewards.ranges cannot be changed in place once the env is built: "
+                                          r"assign it whole \(rewards.ranges = \.\.\.\)$"):
+        cfg.rewards.ranges[0] = 3.0
+    with pytest.raises(ConfigError, match="in place"):
+        cfg.rewards.ranges.append(3.0)
+    assert seen == [[0.5, 2.0]] and cfg.rewards.ranges == [0.5, 2.0]
+
+
+def test_a_copy_of_a_sealed_config_is_an_ordinary_one_and_a_config_whose_env_is_gone_takes_any_value():
+    cfg = _TaskCfg()
+    live, _ = _sealed(cfg)
+    for copied in (copy.deepcopy(cfg), pickle.loads(pickle.dumps(cfg))):
+        assert type(copied) is _TaskCfg and type(copied.rewards) is type(_TaskCfg().rewards)
+        assert type(copied.rewards.ranges) is list and type(copied.env.table) is dict
+        copied.rewards.clip = False
+        copied.rewards.ranges[0] = 3.0
+        copied.env.table["x"] = 2.0
+    assert cfg.rewards.clip and cfg.rewards.ranges == [0.0, 1.0]
+    assert isinstance(cfg, _TaskCfg) and type(cfg).__name__ == "_TaskCfg"  # a sealed config is still its class
+    del live
+    gc.collect()
+    cfg.rewards.clip = False
+    cfg.rewards.ranges[0] = 3.0
+    assert not cfg.rewards.clip and cfg.rewards.ranges == [3.0, 1.0]
+
+
+def test_a_config_two_envs_were_built_from_refreshes_both():
+    cfg = _TaskCfg()
+    first, second = (cuda_graph.LiveValues(cfg, "cpu") for _ in range(2))
+    tensors = [live.scalar("rewards.sigma") for live in (first, second)]
+    first.seal()
+    second.seal()
+    cfg.rewards.sigma = 0.5
+    assert [float(t) for t in tensors] == [0.5, 0.5]
+    with pytest.raises(ConfigError, match=_fixed("rewards.clip")):
+        cfg.rewards.clip = False
