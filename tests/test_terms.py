@@ -84,6 +84,15 @@ def test_observation_term_is_scaled_and_noised_as_declared(env):
         diffs.append(env.obs_dict["policy"][:, 48] - env.obs_dict["critic"][:, 48])
     peak = torch.cat(diffs).abs().max()
     assert 0.95 * 0.06 < peak <= 0.06 * (1 + 1e-5)  # uniform in +-0.06: 800 draws come near the bound
+    try:  # noise on/off and its level are live: the next observations read them
+        env.cfg.noise.noise_level = 0.5
+        assert float(env.noise_scale_vec[48]) == pytest.approx(0.03)
+        env.cfg.noise.add_noise = False
+        env.compute_observations()
+        torch.testing.assert_close(env.obs_dict["policy"], env.obs_dict["critic"])
+    finally:
+        env.cfg.noise.add_noise, env.cfg.noise.noise_level = True, 1.0
+    assert float(env.noise_scale_vec[48]) == pytest.approx(0.06)
 
 
 def test_reward_term_keeps_its_buffer_and_reads_its_parameter(env):
@@ -98,7 +107,7 @@ def test_reward_term_keeps_its_buffer_and_reads_its_parameter(env):
     env.compute_reward()
     torch.testing.assert_close(env.slow_time, torch.tensor([2 * DT, 2 * DT, 0.0, 2 * DT]))
     torch.testing.assert_close(env.step_rewards["slow_time"], torch.tensor([2 * DT, 2 * DT, 0.0, 2 * DT]) * 0.5 * DT)
-    env.cfg.rewards.slow_speed = 0.15  # read at every call: world 1 (0.2 m/s) is no longer slow
+    env.cfg.rewards.slow_speed = 0.15  # live: world 1 (0.2 m/s) is no longer slow
     env.compute_reward()
     torch.testing.assert_close(env.slow_time, torch.tensor([3 * DT, 0.0, 0.0, 3 * DT]))
     env.cfg.rewards.slow_speed = 0.3
