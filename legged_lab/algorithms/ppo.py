@@ -130,16 +130,12 @@ class SyncFreePPO(PPO):
     def _update_normalization_in_place(self, obs) -> None:
         """rsl-rl's normalizer update, but every buffer stays the same tensor: EmpiricalNormalization
         assigns a new ``_std``, and a captured update would go on reading the old one."""
-        modules = [m for model in (self.actor, self.critic) for m in model.modules()]
-        before = [(m, name, buf) for m in modules for name, buf in m._buffers.items() if buf is not None]
-        self.actor.update_normalization(obs)
-        self.critic.update_normalization(obs)
-        with torch.no_grad():
-            for module, name, buf in before:
-                new = module._buffers[name]
-                if new is not buf:
-                    buf.copy_(new)
-                    module._buffers[name] = buf
+
+        def update() -> None:
+            self.actor.update_normalization(obs)
+            self.critic.update_normalization(obs)
+
+        cuda_graph.keeping_buffers(chain(self.actor.modules(), self.critic.modules()), update)
 
     def _mini_batch_step(self, batch) -> None:
         """rsl-rl's PPO step on one mini-batch (gradients must be zero or None), adding the losses to

@@ -23,8 +23,8 @@ stream.
 What a graph reads, and so what may change between replays:
 
 - a tensor's memory is read at every replay: a tensor attribute that callers replace keeps its first tensor
-  (``StaticTensor``: rsl-rl assigns ``env.episode_length_buf``), and rsl-rl's normalizers are updated in place
-  (algorithms/ppo.py);
+  (``StaticTensor``: rsl-rl assigns ``env.episode_length_buf``), and a module's buffers that an update replaces
+  are put back (``keeping_buffers``: rsl-rl's normalizers, in the captured PPO update);
 - a Python number is read once, at the capture. So every config value the env step reads after the env is
   built is either live, carried by a device tensor that a change of the config refreshes in place, or fixed,
   and setting it raises a ConfigError (``LiveValues``, with ``legged_lab.utils.config.seal``). The rule is the
@@ -142,6 +142,19 @@ class CapturedStage:
     def _copy_inputs(self, args: tuple[torch.Tensor, ...]) -> None:
         for static, value in zip(self._inputs, args, strict=True):
             static.copy_(value)
+
+
+def keeping_buffers(modules: Iterable[torch.nn.Module], update: Callable[[], Any]) -> None:
+    """Run ``update()``, then put back every buffer of ``modules`` it replaced by a new tensor, with the new
+    values copied in: a captured graph reads the buffers' first tensors (rsl-rl's normalizers assign new ones)."""
+    before = [(m, name, buf) for m in modules for name, buf in m._buffers.items() if buf is not None]
+    update()
+    with torch.no_grad():
+        for module, name, buf in before:
+            new = module._buffers[name]
+            if new is not buf:
+                buf.copy_(new)
+                module._buffers[name] = buf
 
 
 class StaticTensor:
