@@ -391,7 +391,7 @@ class LeggedRobot(VecEnv):
         live = self.live
         for name in self.reward_scales:
             for param in reward_params(type(self), name):
-                live.value(f"rewards.{param}")  # a number becomes a device scalar; any other value stays fixed
+                live.value(f"rewards.{param}")  # a float becomes a device scalar; any other value stays fixed
         scales = class_to_dict(self.cfg.rewards.scales)
         live.watch([f"rewards.scales.{name}" for name in self.reward_scales], self._refresh_reward_scales)
         for name in scales:

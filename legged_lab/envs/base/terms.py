@@ -11,7 +11,7 @@ states what the env does around it, so that adding a term touches one place (plu
 - ``@reward(params=..., buffers=..., feet=...)`` names the ``rewards.<param>`` fields the method receives
   as keyword arguments, the per-world tensors it keeps between steps (env attributes, allocated when the env
   is built and reset for the worlds that reset), and whether it reads the feet (``asset.foot_name``). A
-  number arrives as a 0-d tensor on the env's device, which a change of the config value after the env is
+  float arrives as a 0-d tensor on the env's device, which a change of the config value after the env is
   built updates in place, so the next step reads it, captured or not (``env.live``,
   legged_lab.utils.cuda_graph.LiveValues); any other value arrives as it is and stays fixed.
 
