@@ -195,6 +195,8 @@ def test_a_live_value_set_on_the_sealed_config_reaches_its_device_tensor_and_a_f
         cfg.rewards.clip = False
     with pytest.raises(ConfigError, match=_fixed("rewards")):
         cfg.rewards = None
+    with pytest.raises(ConfigError, match=r"^unknown config key 'rewards.sigmaa'; did you mean rewards.sigma\?$"):
+        cfg.rewards.sigmaa = 0.5
     with pytest.raises(ConfigError, match=_fixed("env.table")):
         cfg.env.table["x"] = 2.0  # in place, too
     with pytest.raises(ConfigError, match=r"^rewards.sigma=-1.0 is not allowed: it must be a number > 0$"):

@@ -310,6 +310,10 @@ class _Sealed:
             object.__setattr__(self, name, value)
             return
         path = prefix + name
+        if name not in _fields(self):
+            near = difflib.get_close_matches(name, list(_fields(self)), n=3, cutoff=0.5)
+            hint = f"; did you mean {', '.join(prefix + n for n in near)}?" if near else ""
+            raise ConfigError(f"unknown config key '{path}'{hint}")
         for guard in live:
             guard.check(path)
         old = getattr(self, name)

@@ -6,7 +6,7 @@ it returned during the capture. Rules every capture here follows:
 
 - warm-up first: the stage runs eagerly before it is captured, which compiles every warp kernel and creates
   torch's lazily allocated state (neither can happen inside a capture);
-- torch and warp share one stream (the Simulator makes warp's stream torch's current one), so a stage's torch
+- torch and warp share one stream (the Simulator calls ``share_stream_with_warp``), so a stage's torch
   ops and warp launches are recorded into one torch capture, which warp joins as an external capture (MuJoCo
   Warp's solver loop becomes a conditional node of the graph);
 - Python's garbage collector is off during a capture: a collection could free memory the graph refers to;
