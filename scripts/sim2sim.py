@@ -16,7 +16,7 @@ from legged_lab import task_registry
 from legged_lab.deploy import sim2sim
 from legged_lab.deploy.bundle import export_bundle, load_bundle
 from legged_lab.deploy.mujoco_robot import Perturbation, check_added_mass
-from legged_lab.robots.description import ROOT_BODY
+from legged_lab.robots.model import ROOT_BODY
 from legged_lab.runs.trained import load_trained
 from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import (

@@ -19,7 +19,9 @@ from legged_lab.envs.base import legged_robot
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.envs.base.legged_robot_config import TRAIN_RULES, LeggedRobotCfg, LeggedRobotCfgPPO, train_cfg_to_rsl_rl
 from legged_lab.envs.cubebot.cubebot import CubeBot
-from legged_lab.robots.description import RobotDescriptionError, UnlimitedJointWarning, build_robot
+from legged_lab.robots.loaders import RobotDescriptionError, UnlimitedJointWarning
+from legged_lab.robots.model import build_robot
+from legged_lab.scene import build_scene
 from legged_lab.utils import cli
 from legged_lab.utils.config import ConfigError, set_by_path
 from legged_lab.utils.validation import get_by_path
@@ -277,7 +279,7 @@ def _build(cfg, text: str, tmp_path):
     path = tmp_path / "robot.urdf"
     path.write_text(text)
     cfg.asset.file = str(path)
-    return build_robot(cfg.asset, cfg.sim, cfg.terrain)
+    return build_robot(cfg.asset)
 
 
 @pytest.mark.parametrize("knee_type, knee_limit, missing", [
@@ -316,7 +318,8 @@ def test_unlimited_joints_takes_warn_or_error(tmp_path):
 
 def test_a_capsule_becomes_a_mujoco_capsule(tmp_path):
     text = tiny_urdf(foot_shape='<capsule radius="0.03" length="0.2"/>', foot_visual=True)
-    model = _build(TinyCfg(), text, tmp_path).model
+    cfg = TinyCfg()
+    model = build_scene(_build(cfg, text, tmp_path), cfg.sim, cfg.terrain).model
     foot = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "foot")
     geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == foot]
     assert len(geoms) == 2  # collision and visual
@@ -331,6 +334,24 @@ def test_an_unknown_shape_is_refused_with_the_supported_ones(tmp_path):
     message = str(info.value)
     assert "<cone>" in message and "'foot'" in message and "robot.urdf" in message
     assert all(shape in message for shape in ("box", "cylinder", "sphere", "capsule", "mesh"))
+
+
+def test_a_robot_file_is_read_by_its_format_and_one_of_no_known_format_names_those_accepted(tmp_path):
+    """The loader is picked by the file's suffix, else by its XML root element: URDF in a .xml file loads, an
+    MJCF file (<mujoco>) and a file that is no XML stop with one line naming the formats accepted."""
+    cfg = TinyCfg()
+    cfg.asset.file = str(tmp_path / "robot.xml")
+    (tmp_path / "robot.xml").write_text(tiny_urdf())
+    assert build_robot(cfg.asset).joints.names == ["hip_joint", "knee_joint"]
+    for name, text, found in [("scene.xml", '<mujoco model="tiny"><worldbody/></mujoco>', "<mujoco>"),
+                              ("robot.txt", "base 1.0 kg", ".txt")]:
+        (tmp_path / name).write_text(text)
+        cfg.asset.file = str(tmp_path / name)
+        with pytest.raises(RobotDescriptionError) as info:
+            build_robot(cfg.asset)
+        message = str(info.value)
+        assert "\n" not in message and str(tmp_path / name) in message and found in message
+        assert "asset.file takes URDF (.urdf, .xacro, or XML whose root is <robot>)" in message
 
 
 def _import_file(path: Path, name: str):
@@ -361,13 +382,13 @@ def test_a_relative_asset_file_is_relative_to_the_config_that_set_it(tmp_path, m
     monkeypatch.chdir(elsewhere)
     try:
         for cfg in (base.TinyFileCfg(), derived.DerivedCfg()):  # the class that sets file is in robots/
-            assert build_robot(cfg.asset, cfg.sim, cfg.terrain).joints.names == ["hip_joint", "knee_joint"]
+            assert build_robot(cfg.asset).joints.names == ["hip_joint", "knee_joint"]
         cfg = derived.DerivedCfg()
         cfg.asset.file = "tiny.urdf"  # set on the config itself (as --set does): relative to the working directory
         with pytest.raises(RobotDescriptionError, match=str(elsewhere / "tiny.urdf")):
-            build_robot(cfg.asset, cfg.sim, cfg.terrain)
+            build_robot(cfg.asset)
         cfg.asset.file = str(robots / "tiny.urdf")  # absolute: as it is
-        assert build_robot(cfg.asset, cfg.sim, cfg.terrain).model.njnt == 3
+        assert build_scene(build_robot(cfg.asset), cfg.sim, cfg.terrain).model.njnt == 3
     finally:
         for name in ("legged_lab_test_tiny_cfg", "legged_lab_test_derived_cfg"):
             sys.modules.pop(name, None)

@@ -86,7 +86,7 @@ def test_installed_wheel_finds_its_robot_files_and_logs_under_the_working_direct
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(site), str(wheel)],
                    check=True, capture_output=True, timeout=300)
     code = ("import legged_lab.configs.anymal_c as a\n"
-            "from legged_lab.robots.description import asset_path\n"
+            "from legged_lab.robots.loaders import asset_path\n"
             "from legged_lab.runs.folders import experiment_dir\n"
             "print(a.__file__); print(asset_path(a.AnymalCFlatCfg.asset))\n"
             "print(experiment_dir(a.AnymalCFlatCfgPPO()).resolve())\n")

@@ -8,7 +8,7 @@ import pytest
 
 from legged_lab import task_registry
 from legged_lab.envs.base.legged_robot import LeggedRobot
-from legged_lab.robots.description import RobotDescriptionError
+from legged_lab.robots.loaders import RobotDescriptionError
 from legged_lab.runs.folders import RunError, get_load_path
 from legged_lab.runs.runner import make_runner
 from legged_lab.task_registry import TaskError, TaskOptions
@@ -162,7 +162,7 @@ def test_joint_limits_are_read_from_the_robots_own_joints():
     with the joint's name."""
     import numpy as np
 
-    from legged_lab.robots.description import read_joint_info
+    from legged_lab.robots.loaders.urdf import read_joint_info
 
     links = "".join(f'<link name="{n}"/>' for n in ("base", "a", "b", "c"))
     joints = ('<joint name="hip" type="revolute"><parent link="base"/><child link="a"/>'

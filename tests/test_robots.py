@@ -17,8 +17,9 @@ from conftest import make_deterministic
 
 from legged_lab import task_registry
 from legged_lab.envs.cassie.cassie import Cassie
-from legged_lab.robots.description import build_robot
+from legged_lab.robots.model import build_robot
 from legged_lab.runs.runner import make_runner
+from legged_lab.scene import build_scene
 
 # task -> (total mass in kg, a foot body, its position at zero joint angles in the root frame in m)
 ROBOTS = {
@@ -162,7 +163,7 @@ def test_a_heightfield_leaves_the_model_the_robots_extent():
     models = {}
     for task in ("a1_flat", "a1"):
         env_cfg, _ = task_registry.get_cfgs(task)
-        models[task] = build_robot(env_cfg.asset, env_cfg.sim, env_cfg.terrain, env_cfg.viewer).model
+        models[task] = build_scene(build_robot(env_cfg.asset), env_cfg.sim, env_cfg.terrain, env_cfg.viewer).model
     flat, rough = models["a1_flat"], models["a1"]
     assert 0.5 < flat.stat.extent < 0.7  # the robot's bounding box (0.57 m long, 0.6 m tall legs included)
     assert rough.stat.extent == pytest.approx(flat.stat.extent)
@@ -176,8 +177,8 @@ def test_the_offscreen_frame_holds_the_configured_video_size():
     """mujoco.Renderer refuses a video larger than the model's offscreen frame; play.py's and dof_test's videos
     take viewer.width x viewer.height, so the frame grows with them (and keeps 1280 x 720 for smaller ones)."""
     env_cfg, _ = task_registry.get_cfgs("anymal_flat")
-    default = build_robot(env_cfg.asset, env_cfg.sim, env_cfg.terrain, env_cfg.viewer).model
+    default = build_scene(build_robot(env_cfg.asset), env_cfg.sim, env_cfg.terrain, env_cfg.viewer).model
     assert (default.vis.global_.offwidth, default.vis.global_.offheight) == (1280, 720)
     env_cfg.viewer.width, env_cfg.viewer.height = 1920, 1080
-    large = build_robot(env_cfg.asset, env_cfg.sim, env_cfg.terrain, env_cfg.viewer).model
+    large = build_scene(build_robot(env_cfg.asset), env_cfg.sim, env_cfg.terrain, env_cfg.viewer).model
     assert (large.vis.global_.offwidth, large.vis.global_.offheight) == (1920, 1080)

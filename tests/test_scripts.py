@@ -193,13 +193,14 @@ def test_exported_mjcf_opens_in_mujoco_with_the_same_model(task, tmp_path):
     import mujoco
 
     from legged_lab import task_registry
-    from legged_lab.robots.description import build_robot
+    from legged_lab.robots.model import build_robot
+    from legged_lab.scene import build_scene
 
     path = tmp_path / f"{task}.xml"
     run_script("export_mjcf.py", f"--task={task}", f"--output={path}")
     loaded = mujoco.MjModel.from_xml_path(str(path))
     cfg, _ = task_registry.get_cfgs(task)
-    built = build_robot(cfg.asset, cfg.sim, cfg.terrain).model
+    built = build_scene(build_robot(cfg.asset), cfg.sim, cfg.terrain).model
     assert (loaded.nbody, loaded.njnt, loaded.nu, loaded.ngeom) == (built.nbody, built.njnt, built.nu, built.ngeom)
     assert abs(loaded.body_mass.sum() - built.body_mass.sum()) < 1e-4  # MJCF prints 6 significant digits
     assert loaded.opt.timestep == pytest.approx(built.opt.timestep, rel=1e-5)

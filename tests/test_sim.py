@@ -244,7 +244,8 @@ def test_step_reports_time_outs(clean_anymal):
 # ------------------------------------------------------------------------------------------------
 # (d) + (e) standing
 def test_contact_capacity_sizing(anymal_env):
-    from legged_lab.robots.description import build_robot
+    from legged_lab.robots.model import build_robot
+    from legged_lab.scene import build_scene
 
     # Colliding robot geoms: 1 base cylinder + 4 legs x (thigh cylinder + shank cylinder + foot sphere):
     # 4 + 4 x (4 + 4 + 1) = 40 contacts; rows: 2 (condim 3 - 1) = 4 per contact + 12 limited joints + nv 18.
@@ -252,7 +253,7 @@ def test_contact_capacity_sizing(anymal_env):
     assert (anymal_env.sim.nconmax, anymal_env.sim.njmax) == (40, 190)
     # Self-collisions (robot geoms that collide with each other) add 4 per robot geom.
     cfg = anymal_cfg(1, asset__self_collisions=True)
-    ncon, njmax = contact_capacity(build_robot(cfg.asset, cfg.sim, cfg.terrain).model)
+    ncon, njmax = contact_capacity(build_scene(build_robot(cfg.asset), cfg.sim, cfg.terrain).model)
     assert ncon == 40 + 4 * 13
     assert njmax == 4 * ncon + 30
 

@@ -16,8 +16,9 @@ from conftest import make_deterministic
 
 from legged_lab import task_registry
 from legged_lab.envs.base.legged_robot import LeggedRobot
-from legged_lab.robots.description import build_robot
+from legged_lab.robots.model import build_robot
 from legged_lab.runs.runner import make_runner
+from legged_lab.scene import build_scene
 from legged_lab.task_registry import TaskOptions
 from legged_lab.terrains import TERRAIN_TYPES, HeightLookup, Terrain, Tile, generate_terrain, terrain_type
 from legged_lab.terrains.terrain_types import terrain_shares
@@ -106,8 +107,8 @@ def test_lookup_reads_mujoco_row_order():
 
 def test_lookup_matches_mujoco_surface():
     cfg = rough_cfg()
-    robot = build_robot(cfg.asset, cfg.sim, cfg.terrain)
-    m, terrain = robot.model, robot.terrain
+    scene = build_scene(build_robot(cfg.asset), cfg.sim, cfg.terrain)
+    m, terrain = scene.model, scene.terrain
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")

@@ -26,8 +26,9 @@ from conftest import make_deterministic
 
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.envs.base.legged_robot_config import LeggedRobotCfg
-from legged_lab.robots import description
-from legged_lab.robots.description import RobotDescriptionError, build_robot
+from legged_lab.robots.loaders import RobotDescriptionError, meshes
+from legged_lab.robots.model import build_robot
+from legged_lab.scene import build_scene
 
 BOX = (0.3, 0.2, 0.1)  # m, the base's collision mesh
 BASE_MASS, ARM_MASS = 2.0, 0.5  # kg
@@ -98,7 +99,8 @@ def _extents_in_body(model, geom: int) -> np.ndarray:
 
 def test_visual_meshes_load_and_never_collide(robot_files):
     tmp_path, urdf = robot_files
-    model = build_robot(mesh_cfg(tmp_path, urdf).asset, LeggedRobotCfg.sim, LeggedRobotCfg.terrain).model
+    robot = build_robot(mesh_cfg(tmp_path, urdf).asset)
+    model = build_scene(robot, LeggedRobotCfg.sim, LeggedRobotCfg.terrain).model
     visual = [g for g in range(model.ngeom)
               if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH and model.geom_contype[g] == 0]
     assert [model.body(model.geom_bodyid[g]).name for g in visual] == ["base", "arm"]
@@ -133,7 +135,7 @@ def test_collision_mesh_is_a_convex_hull_the_robot_stands_on(robot_files):
 def test_primitives_replace_a_collision_mesh_by_the_box_of_its_bounds(robot_files):
     tmp_path, urdf = robot_files
     cfg = mesh_cfg(tmp_path, urdf, collision_meshes="primitives")
-    model = build_robot(cfg.asset, cfg.sim, cfg.terrain).model
+    model = build_scene(build_robot(cfg.asset), cfg.sim, cfg.terrain).model
     (collision,) = [g for g in _geoms(model, "base") if model.geom_contype[g]]
     assert model.geom_type[collision] == mujoco.mjtGeom.mjGEOM_BOX
     np.testing.assert_allclose(model.geom_size[collision], np.array(BOX) / 2, atol=1e-6)
@@ -143,27 +145,27 @@ def test_primitives_replace_a_collision_mesh_by_the_box_of_its_bounds(robot_file
 
 def test_collada_mesh_is_converted(robot_files, tmp_path, monkeypatch):
     root, urdf = robot_files
-    monkeypatch.setattr(description, "MESH_CACHE", tmp_path / "cache")
+    monkeypatch.setattr(meshes, "MESH_CACHE", tmp_path / "cache")
     trimesh.creation.box(extents=(0.1, 0.2, 0.3)).export(root / "my_robot_pkg" / "meshes" / "shell.dae")
     urdf.write_text(URDF.format(base_mass=BASE_MASS, arm_mass=ARM_MASS, visual="../meshes/shell.dae"))
     cfg = mesh_cfg(root, urdf)
-    model = build_robot(cfg.asset, cfg.sim, cfg.terrain).model
+    model = build_scene(build_robot(cfg.asset), cfg.sim, cfg.terrain).model
     (shell,) = [g for g in _geoms(model, "base") if model.geom_contype[g] == 0]
     np.testing.assert_allclose(_extents_in_body(model, shell), [0.1, 0.2, 0.3], atol=1e-6)
     assert len(list((tmp_path / "cache").glob("shell-*.stl"))) == 1
-    build_robot(cfg.asset, cfg.sim, cfg.terrain)  # a second build reuses the conversion
+    build_robot(cfg.asset)  # a second build reuses the conversion
     assert len(list((tmp_path / "cache").iterdir())) == 1
 
 
 def test_collada_without_pycollada_is_one_line(robot_files, tmp_path, monkeypatch):
     root, urdf = robot_files
-    monkeypatch.setattr(description, "MESH_CACHE", tmp_path / "cache")
+    monkeypatch.setattr(meshes, "MESH_CACHE", tmp_path / "cache")
     monkeypatch.setitem(sys.modules, "collada", None)  # import collada raises ImportError
     (root / "my_robot_pkg" / "meshes" / "shell.dae").write_text("<COLLADA/>")
     urdf.write_text(URDF.format(base_mass=BASE_MASS, arm_mass=ARM_MASS, visual="../meshes/shell.dae"))
     cfg = mesh_cfg(root, urdf)
     with pytest.raises(RobotDescriptionError) as info:
-        build_robot(cfg.asset, cfg.sim, cfg.terrain)
+        build_robot(cfg.asset)
     message = str(info.value)
     assert "\n" not in message and "shell.dae" in message and "pip install trimesh pycollada" in message
 
@@ -180,7 +182,7 @@ def test_missing_mesh_or_package_is_one_line(robot_files, break_it, named, fix):
     else:
         cfg.asset.package_dirs = {}
     with pytest.raises(RobotDescriptionError) as info:
-        build_robot(cfg.asset, cfg.sim, cfg.terrain)
+        build_robot(cfg.asset)
     message = str(info.value)
     assert "\n" not in message and named in message and fix in message, message
     assert str(urdf) in message  # the robot file whose link names it
@@ -189,7 +191,7 @@ def test_missing_mesh_or_package_is_one_line(robot_files, break_it, named, fix):
 def test_package_folder_is_found_above_the_robot_file(robot_files):
     """package://my_robot_pkg/... with no package_dirs entry: the robot file sits inside my_robot_pkg/."""
     tmp_path, urdf = robot_files
-    spec = build_robot(mesh_cfg(tmp_path, urdf).asset, LeggedRobotCfg.sim, LeggedRobotCfg.terrain).spec
+    spec = build_robot(mesh_cfg(tmp_path, urdf).asset).spec
     files = sorted(mesh.file for mesh in spec.meshes)
     assert files == sorted([str(tmp_path / "my_robot_pkg" / "urdf" / ".." / "meshes" / "shell.obj"),
                             str(tmp_path / "my_robot_pkg" / "meshes" / "base.stl"),

@@ -28,8 +28,8 @@ import torch
 
 from legged_lab.actuators.base import JointDrive, TorchActuator, register_actuator
 from legged_lab.actuators.torch_pd import require_position_control
-from legged_lab.robots.description import config_file_path
 from legged_lab.utils.config import ConfigError
+from legged_lab.utils.paths import config_file_path
 
 # extra file of a network saved by legged_lab.actuators.fitting: what it was fitted as (kind, history, dt, errors)
 METADATA_FILE = "actuator.json"

@@ -54,7 +54,7 @@ def scene_spec(env, actuators: str = "motor") -> mujoco.MjSpec:
     ``actuators="pd"`` the task's gains as MuJoCo actuators instead of torque motors."""
     if actuators not in ACTUATOR_KINDS:
         raise SceneExportError(f"unknown actuators {actuators!r}: use one of {', '.join(ACTUATOR_KINDS)}")
-    spec = env.robot.spec.copy()
+    spec = env.scene.spec.copy()
     qpos = home_qpos(env)
     ctrl = np.zeros(env.mj_model.nu)
     if actuators == "pd":

@@ -1,2 +1,4 @@
-"""Robot descriptions: xacro -> URDF (+ meshes) -> MjSpec with floor, motors, lights and camera
-(description.py), and the DOF test of a new robot (dof_test.py)."""
+"""Robots: description loaders (loaders/: a robot file -> what it says), the robot model (model.py: the
+description with the config's floating base, joint dynamics and motors), name patterns applied to its joints
+and bodies (selection.py), and the DOF test of a new robot (dof_test.py). The scene it stands in is
+legged_lab.scene."""

@@ -40,8 +40,9 @@ import numpy as np
 import torch
 
 from legged_lab.actuators import make_actuator
-from legged_lab.envs.base.legged_robot import _match_by_name, joint_drive
-from legged_lab.robots.description import ROOT_BODY, build_robot
+from legged_lab.robots.model import ROOT_BODY, build_robot
+from legged_lab.robots.selection import joint_drive, match_by_name
+from legged_lab.scene import build_scene
 from legged_lab.sim.simulator import Simulator
 from legged_lab.utils.plots import pyplot, save_figure
 
@@ -115,8 +116,8 @@ def build_test_sim(env_cfg, device: str, num_worlds: int | None = None, lift: fl
     """
     cfg = copy.deepcopy(env_cfg)
     cfg.asset.fix_base_link = True
-    robot = build_robot(cfg.asset, cfg.sim, cfg.terrain, cfg.viewer)
-    model = robot.model
+    robot = build_robot(cfg.asset)
+    model = build_scene(robot, cfg.sim, cfg.terrain, cfg.viewer).model
     root = ROOT_BODY
     if model.body_jntnum[root] != 0:
         raise RuntimeError(f"root body '{model.body(root).name}' has joints; expected a fixed base")
@@ -129,7 +130,7 @@ def build_test_sim(env_cfg, device: str, num_worlds: int | None = None, lift: fl
     sim = Simulator(model, num_worlds, cfg.sim, device)
     actuator = make_actuator(cfg.control.actuator, joint_drive(cfg, robot, sim.device), num_worlds, sim.device,
                              cfg.control)
-    default = _match_by_name(robot.joints.names, cfg.init_state.default_joint_angles, "angle", False)
+    default = match_by_name(robot.joints.names, cfg.init_state.default_joint_angles, "angle", False)
     return sim, actuator, robot, default
 
 

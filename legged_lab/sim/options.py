@@ -1,7 +1,7 @@
 """MuJoCo's physics options from the config's ``sim`` section, and what MuJoCo Warp needs besides.
 
 ``apply_options`` writes the solver and integrator settings into the scene before it is compiled
-(``robots.description.build_robot`` calls it, so that the compiled model and its MJCF export run the
+(``legged_lab.scene.build_scene`` calls it, so that the compiled model and its MJCF export run the
 same physics); ``adapt_to_mujoco_warp`` is applied by the Simulator to the compiled model it is given.
 """
 

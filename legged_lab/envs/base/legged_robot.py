@@ -25,7 +25,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from legged_lab.actuators import CONTROL_TYPES, JointDrive, make_actuator
+from legged_lab.actuators import make_actuator
 from legged_lab.algorithms.rsl_rl_compat import VecEnv
 from legged_lab.envs.base.legged_robot_config import ENV_RULES, LeggedRobotCfg
 from legged_lab.envs.base.state_kernels import BaseFrame, Terminations
@@ -42,66 +42,16 @@ from legged_lab.envs.base.terms import (
     reward_params,
     term_names,
 )
-from legged_lab.robots.description import ROOT_BODY, build_robot
+from legged_lab.robots.model import ROOT_BODY, build_robot
+from legged_lab.robots.selection import bodies_matching, joint_drive, match_by_name
+from legged_lab.scene import build_scene
 from legged_lab.sim.simulator import Simulator
 from legged_lab.terrains import HeightLookup
-from legged_lab.utils.config import ConfigError, choice, class_to_dict
+from legged_lab.utils.config import ConfigError, class_to_dict
 from legged_lab.utils.cuda_graph import CapturedStage
 from legged_lab.utils.math import quat_rotate, random_quat, where_into, wrap_to_pi, yaw_from_quat
 from legged_lab.utils.startup import STARTUP
 from legged_lab.utils.validation import check_device, check_values
-
-# The config field of each per-joint table _match_by_name reads, for its messages.
-JOINT_TABLES = {"angle": "init_state.default_joint_angles", "stiffness": "control.stiffness",
-                "damping": "control.damping"}
-
-
-def _match_by_name(names: list[str], table: dict, what: str, required: bool) -> np.ndarray:
-    """Per-joint values from a {name substring: value} table (legged_gym's convention; the first matching key
-    wins). ``what`` names the table (JOINT_TABLES); a key that matches no joint is a ConfigError."""
-    field = JOINT_TABLES[what]
-    unmatched = [key for key in table if not any(key in name for name in names)]
-    if unmatched:
-        raise ConfigError(f"{field} key {unmatched[0]!r} matches no joint of the robot; joint names: "
-                          f"{', '.join(names)}")
-    values = np.zeros(len(names))
-    for i, name in enumerate(names):
-        hits = [v for key, v in table.items() if key in name]
-        if hits:
-            values[i] = hits[0]
-        elif required:
-            raise ConfigError(f"no {what} given for joint '{name}'; add a key matching it to {field} "
-                              f"(keys: {list(table)})")
-    return values
-
-
-def joint_drive(cfg: LeggedRobotCfg, robot, device: torch.device) -> JointDrive:
-    """The actuated joints of ``robot`` with ``cfg.control``'s control type and gains (matched by name), the
-    URDF's torque limits and the physics step: what the env's actuator (and the DOF test's) is built from."""
-    names, model = robot.joints.names, robot.model
-    control_type = choice("control.control_type", cfg.control.control_type, CONTROL_TYPES)
-    gains_required = control_type in ("P", "V")
-    f = lambda a: torch.tensor(np.asarray(a), dtype=torch.float32, device=device)  # noqa: E731
-    index = lambda a: torch.tensor(np.asarray(a), dtype=torch.long, device=device)  # noqa: E731
-    effort = robot.joints.effort
-    jnt = model.actuator_trnid[:, 0]  # the joint of each motor, in action order
-    return JointDrive(
-        names=list(names), control_type=control_type,
-        kp=f(_match_by_name(names, cfg.control.stiffness, "stiffness", gains_required)),
-        kd=f(_match_by_name(names, cfg.control.damping, "damping", gains_required)),
-        torque_limit=f(np.where(np.isfinite(effort), effort, 1e9)), physics_dt=float(cfg.sim.dt),
-        qpos_adr=index(model.jnt_qposadr[jnt]), dof_adr=index(model.jnt_dofadr[jnt]),
-    )
-
-
-def _bodies_matching(body_names: list[str], patterns: list[str], field: str) -> list[int]:
-    """Indices of the bodies whose name contains one of ``patterns``; a pattern that matches no body is a
-    ConfigError naming ``field`` (an empty list selects no body)."""
-    for pattern in patterns:
-        if not any(pattern in name for name in body_names):
-            raise ConfigError(f"{field} pattern {pattern!r} matches no body of the robot; body names: "
-                              f"{', '.join(body_names)}")
-    return [i for i, name in enumerate(body_names) if any(p in name for p in patterns)]
 
 
 class LeggedRobot(VecEnv):
@@ -130,10 +80,11 @@ class LeggedRobot(VecEnv):
         self.push_interval = int(math.ceil(cfg.domain_rand.push_interval_s / self.dt))
         self.resampling_interval = max(1, int(round(cfg.commands.resampling_time / self.dt)))
 
-        with STARTUP.phase("robot"):  # description -> MjModel, terrain
-            self.robot = build_robot(cfg.asset, cfg.sim, cfg.terrain, cfg.viewer)
-        self.mj_model = self.robot.model
-        self.terrain = self.robot.terrain  # a Terrain for mesh_type "heightfield", else None
+        with STARTUP.phase("robot"):  # description -> robot model -> scene (MjModel, terrain)
+            self.robot = build_robot(cfg.asset)
+            self.scene = build_scene(self.robot, cfg.sim, cfg.terrain, cfg.viewer)
+        self.mj_model = self.scene.model
+        self.terrain = self.scene.terrain  # a Terrain for mesh_type "heightfield", else None
         self.heightfield = cfg.terrain.mesh_type == "heightfield"
         self.floating_base = not cfg.asset.fix_base_link
         # On the CPU a host check skips the masked reset when no world resets; on CUDA it runs every step,
@@ -168,7 +119,7 @@ class LeggedRobot(VecEnv):
         self.num_dof = self.num_actions = len(joints.names)
         dev = self.device
         f = lambda a: torch.tensor(np.asarray(a), dtype=torch.float32, device=dev)  # noqa: E731
-        self.default_dof_pos = f(_match_by_name(joints.names, cfg.init_state.default_joint_angles, "angle", False))
+        self.default_dof_pos = f(match_by_name(joints.names, cfg.init_state.default_joint_angles, "angle", False))
         self.drive = joint_drive(cfg, self.robot, dev)
         self.p_gains, self.d_gains = self.drive.kp, self.drive.kd
         self.torque_limits = f(joints.effort)  # the URDF's (inf where it gives none), for the torque_limits term
@@ -187,7 +138,7 @@ class LeggedRobot(VecEnv):
         feet = [a.foot_name] if a.foot_name else []  # "" or None: a robot without feet
 
         def indices(patterns, field):
-            return torch.tensor(_bodies_matching(names, patterns, field), dtype=torch.long, device=self.device)
+            return torch.tensor(bodies_matching(names, patterns, field), dtype=torch.long, device=self.device)
 
         self.feet_indices = indices(feet, "asset.foot_name")
         self.num_feet = len(self.feet_indices)
