@@ -40,6 +40,7 @@ import numpy as np
 import torch
 
 from legged_lab.actuators import make_actuator
+from legged_lab.actuators.control_step import step_control
 from legged_lab.robots.model import ROOT_BODY, build_robot
 from legged_lab.robots.selection import joint_drive, match_by_name
 from legged_lab.scene import build_scene
@@ -132,13 +133,6 @@ def build_test_sim(env_cfg, device: str, num_worlds: int | None = None, lift: fl
                              cfg.control)
     default = match_by_name(robot.joints.names, cfg.init_state.default_joint_angles, "angle", False)
     return sim, actuator, robot, default
-
-
-def _control_step(sim, actuator, decimation: int) -> None:
-    """One control step of the hanging robot (nothing reads its contact forces: it touches nothing)."""
-    for _ in range(decimation):
-        actuator.apply(sim)
-        sim.step(contact_forces=False)
 
 
 def _commands(control_type: str, env_cfg, robot, default: np.ndarray, shape: np.ndarray) -> np.ndarray:
@@ -255,7 +249,7 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
     sim.qvel[:, dadr] = 0.0
     actuator.target.copy_(hold_t)
     for _ in range(settle):
-        _control_step(sim, actuator, decimation)
+        step_control(actuator, sim, decimation, contact_forces=False)  # hanging, it touches nothing
 
     recorder = None
     notes = []
@@ -274,7 +268,7 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
     for k in range(steps):
         # World j drives joint j; the others hold.
         actuator.target.copy_(torch.where(eye, f32(commands[k]).expand(nw, nu), hold_t))
-        _control_step(sim, actuator, decimation)
+        step_control(actuator, sim, decimation, contact_forces=False)
         record["target"][k] = torch.diagonal(actuator.target)
         record["position"][k] = torch.diagonal(sim.qpos[:, qadr])
         record["velocity"][k] = torch.diagonal(sim.qvel[:, dadr])

@@ -26,6 +26,7 @@ import torch
 from tensordict import TensorDict
 
 from legged_lab.actuators import make_actuator
+from legged_lab.actuators.control_step import step_control
 from legged_lab.algorithms.rsl_rl_compat import VecEnv
 from legged_lab.envs.base.legged_robot_config import ENV_RULES, LeggedRobotCfg
 from legged_lab.envs.base.state_kernels import BaseFrame, Terminations
@@ -427,10 +428,7 @@ class LeggedRobot(VecEnv):
     def _simulate(self) -> None:
         """One control step: decimation physics steps, each with the actuator's torques for its own state.
         Contact forces are read after the control step only: computed in its last substep alone."""
-        decimation = self.cfg.control.decimation
-        for substep in range(decimation):
-            self.actuator.apply(self.sim)
-            self.sim.step(contact_forces=substep == decimation - 1)
+        step_control(self.actuator, self.sim, self.cfg.control.decimation)
 
     # ---------------------------------------------------------------------------------------------
     # step internals
