@@ -31,6 +31,7 @@ class DescriptionFormat:
     load: Callable[[Path, object], Description]  # (the file, the asset config) -> Description
 
     def describe(self) -> str:
+        """The format as a message names it: its suffixes and root element."""
         return f"{self.name} ({', '.join(self.suffixes)}, or XML whose root is <{self.root}>)"
 
 
