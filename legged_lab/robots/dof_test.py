@@ -40,8 +40,10 @@ import numpy as np
 import torch
 
 from legged_lab.actuators import make_actuator
-from legged_lab.envs.base.legged_robot import _match_by_name, joint_drive
-from legged_lab.robots.description import ROOT_BODY, build_robot
+from legged_lab.actuators.control_step import step_control
+from legged_lab.robots.model import ROOT_BODY, build_robot
+from legged_lab.robots.selection import joint_drive, match_by_name
+from legged_lab.scene import build_scene
 from legged_lab.sim.simulator import Simulator
 from legged_lab.utils.plots import pyplot, save_figure
 
@@ -115,8 +117,8 @@ def build_test_sim(env_cfg, device: str, num_worlds: int | None = None, lift: fl
     """
     cfg = copy.deepcopy(env_cfg)
     cfg.asset.fix_base_link = True
-    robot = build_robot(cfg.asset, cfg.sim, cfg.terrain, cfg.viewer)
-    model = robot.model
+    robot = build_robot(cfg.asset)
+    model = build_scene(robot, cfg.sim, cfg.terrain, cfg.viewer).model
     root = ROOT_BODY
     if model.body_jntnum[root] != 0:
         raise RuntimeError(f"root body '{model.body(root).name}' has joints; expected a fixed base")
@@ -129,15 +131,8 @@ def build_test_sim(env_cfg, device: str, num_worlds: int | None = None, lift: fl
     sim = Simulator(model, num_worlds, cfg.sim, device)
     actuator = make_actuator(cfg.control.actuator, joint_drive(cfg, robot, sim.device), num_worlds, sim.device,
                              cfg.control)
-    default = _match_by_name(robot.joints.names, cfg.init_state.default_joint_angles, "angle", False)
+    default = match_by_name(robot.joints.names, cfg.init_state.default_joint_angles, "angle", False)
     return sim, actuator, robot, default
-
-
-def _control_step(sim, actuator, decimation: int) -> None:
-    """One control step of the hanging robot (nothing reads its contact forces: it touches nothing)."""
-    for _ in range(decimation):
-        actuator.apply(sim)
-        sim.step(contact_forces=False)
 
 
 def _commands(control_type: str, env_cfg, robot, default: np.ndarray, shape: np.ndarray) -> np.ndarray:
@@ -254,7 +249,7 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
     sim.qvel[:, dadr] = 0.0
     actuator.target.copy_(hold_t)
     for _ in range(settle):
-        _control_step(sim, actuator, decimation)
+        step_control(actuator, sim, decimation, contact_forces=False)  # hanging, it touches nothing
 
     recorder = None
     notes = []
@@ -273,7 +268,7 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
     for k in range(steps):
         # World j drives joint j; the others hold.
         actuator.target.copy_(torch.where(eye, f32(commands[k]).expand(nw, nu), hold_t))
-        _control_step(sim, actuator, decimation)
+        step_control(actuator, sim, decimation, contact_forces=False)
         record["target"][k] = torch.diagonal(actuator.target)
         record["position"][k] = torch.diagonal(sim.qpos[:, qadr])
         record["velocity"][k] = torch.diagonal(sim.qvel[:, dadr])
