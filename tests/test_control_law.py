@@ -214,7 +214,7 @@ def test_exported_mujoco_actuators_give_the_laws_torques(control_type, seed):
     spec = mujoco.MjSpec.from_string(joints_xml())
     cfg = LeggedRobotCfg()
     cfg.control.control_type = control_type
-    env = types.SimpleNamespace(cfg=cfg, robot=types.SimpleNamespace(spec=spec), mj_model=spec.compile(),
+    env = types.SimpleNamespace(cfg=cfg, scene=types.SimpleNamespace(spec=spec), mj_model=spec.compile(),
                                 dof_names=[f"j{i}" for i in range(JOINTS)], default_dof_pos=t(law.default_pos),
                                 p_gains=t(law.kp), d_gains=t(law.kd), torque_limits=t(law.torque_limit),
                                 floating_base=False)
