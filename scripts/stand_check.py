@@ -30,7 +30,7 @@ def check(args) -> bool:
     env_cfg, train_cfg = task_registry.get_cfgs(task)
     at_rest(env_cfg, args.seconds)
     task_registry.apply_options(env_cfg, train_cfg, options)  # --set wins over the check's settings
-    check_standable(env_cfg)
+    check_standable(env_cfg, args.seconds)
     task_registry.check_cfgs(task, env_cfg, train_cfg)
     env, _ = task_registry.make_env(task, options, env_cfg=env_cfg, seed=train_cfg.seed)
     results = stand_check(env, args.seconds, progress=True)

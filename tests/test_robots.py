@@ -1,5 +1,6 @@
 """ANYmal B, Unitree A1 and Cassie: their descriptions against the reference numbers, each standing on its
-feet at its default pose, every task of theirs stepping and training, Cassie's no_fly term and its fall.
+feet at its default pose (by legged_lab.robots.stand_check's criteria), every task of theirs stepping and
+training, Cassie's no_fly term and its fall.
 
 Reference values (resources/robots/<robot>/README.md): the total mass of legged_gym's description and a foot
 frame's position in the base frame at zero joint angles.
@@ -18,6 +19,7 @@ from conftest import make_deterministic
 from legged_lab import task_registry
 from legged_lab.envs.cassie.cassie import Cassie
 from legged_lab.robots.description import build_robot
+from legged_lab.robots.stand_check import WEIGHT_TOLERANCE, format_report, stand_check
 from legged_lab.runs.runner import make_runner
 
 # task -> (total mass in kg, a foot body, its position at zero joint angles in the root frame in m)
@@ -63,29 +65,22 @@ def test_description_matches_the_reference_numbers(task, envs):
     assert model.nu == 12
 
 
-def _stand(env, seconds: float, window_s: float) -> torch.Tensor:
-    """Zero actions (the default pose) for ``seconds``; the feet's vertical force over the last ``window_s`` as a
-    share of the weight, per world. Nobody falls or resets, and nothing but the feet touches the ground."""
-    env.reset()
-    weight = float(env.mj_model.body_mass.sum()) * 9.81
-    steps = round(seconds / env.dt)
-    zeros = torch.zeros(env.num_envs, env.num_actions)
-    others = [i for i in range(len(env.robot.body_names)) if i not in env.feet_indices.tolist()]
-    forces = []
-    for _ in range(steps):
-        env.step(zeros)
-        forces.append(env.contact_forces[:, env.feet_indices, 2].sum(1).clone())
-        assert float(env.contact_forces[:, others].abs().max()) < 1e-3  # nothing but the feet touches
-    assert env.episode_length_buf.tolist() == [steps] * env.num_envs  # nobody fell or reset
-    return torch.stack(forces)[-round(window_s / env.dt):].mean(0) / weight
+def _assert_stands(env, seconds: float, window_s: float) -> None:
+    """Zero actions (the default pose) for ``seconds``: every world stands by the stand check's criteria (the
+    feet carry the weight within 3 % over the last ``window_s``, nothing else touches the ground, the base stays
+    up and upright)."""
+    results = stand_check(env, seconds, window_s)
+    for result in results:
+        assert result.stands, format_report(result, env.cfg.asset.name)
+        assert result.touching == {} and result.fell is None
+        assert result.weight_share == pytest.approx(1.0, abs=WEIGHT_TOLERANCE)
+    assert env.episode_length_buf.tolist() == [round(seconds / env.dt)] * env.num_envs  # nobody fell or reset
 
 
 @pytest.mark.parametrize("task", ["a1_flat", "anymal_b_flat"])
 def test_quadruped_stands_on_its_feet_at_the_default_pose_with_its_pd_gains(task, envs):
     env = envs(task)
-    share = _stand(env, STAND_S, 0.5)  # the last half second, the drop from the start height long settled
-    torch.testing.assert_close(share, torch.ones(env.num_envs), rtol=0.03, atol=0.0)
-    assert float(env.root_pos[:, 2].min()) > 0.6 * env.cfg.init_state.pos[2]  # up on its legs
+    _assert_stands(env, STAND_S, 0.5)  # the last half second, the drop from the start height long settled
 
 
 def test_cassie_carries_its_weight_on_its_feet_at_the_default_pose():
@@ -99,8 +94,7 @@ def test_cassie_carries_its_weight_on_its_feet_at_the_default_pose():
     cfg.control.damping = {k: math.sqrt(10.0) * v for k, v in cfg.control.damping.items()}
     torch.manual_seed(0)
     env = Cassie(cfg, device="cpu")
-    share = _stand(env, 0.7, 0.4)
-    torch.testing.assert_close(share, torch.ones(env.num_envs), rtol=0.03, atol=0.0)
+    _assert_stands(env, 0.7, 0.4)
 
 
 @pytest.mark.parametrize("task", TASKS)

@@ -12,8 +12,8 @@ env's public state:
 - the base height at the end above the ground it started over, against ``init_state.pos`` z and, where the task sets
   it, ``rewards.base_height_target``;
 - the largest drift of a joint from its default angle at the end;
-- whether it fell: the base tilting more than ``FALL_TILT_DEG``, sinking below ``FALL_HEIGHT_SHARE`` of its
-  start height, or its episode ending (a termination contact or unstable physics).
+- whether it fell: the base tilting more than ``FALL_TILT_DEG``, ending the run below ``FALL_HEIGHT_SHARE``
+  of its start height, or its episode ending (a termination contact or unstable physics).
 
 It stands when it did not fall, nothing but the feet touched the ground and the feet carry the weight within
 ``WEIGHT_TOLERANCE``. Otherwise the result names the likely fix: the gains of the joints that move the
@@ -38,6 +38,13 @@ FALL_HEIGHT_SHARE = 0.6  # base below this share of its start height above the g
 WINDOW_S = 0.5  # s at the end of the run over which the weight share is averaged
 DEFAULT_SECONDS = 2.0  # s: the drop from the start height settles well within it
 
+FALLS = {  # how a robot falls (StandResult.fell) -> what the report says
+    "tilted": f"its base tilted over {FALL_TILT_DEG:.0f} deg",
+    "sank": f"its base sank below {FALL_HEIGHT_SHARE:.0%} of its start height and stayed there",
+    "terminated": "its episode ended (a contact on asset.terminate_after_contacts_on)",
+    "unstable": "its episode ended (unstable physics)",
+}
+
 
 @dataclasses.dataclass
 class StandResult:
@@ -51,7 +58,7 @@ class StandResult:
     target_height: float | None  # m, rewards.base_height_target where the task sets it
     max_tilt_deg: float  # deg, the largest tilt of the base
     joint_drift: dict[str, float]  # joint -> |angle - default| at the end: rad (m for a prismatic joint)
-    fell: str | None  # how it fell (None: it did not)
+    fell: str | None  # how it fell, a key of FALLS (None: it did not)
     fell_at: float | None  # s
     problems: list[str]  # the failed criteria, each one line
     fixes: list[str]  # the likely fix, one or two lines
@@ -91,14 +98,18 @@ def at_rest(env_cfg, seconds: float = DEFAULT_SECONDS) -> None:
     env_cfg.env.episode_length_s = max(float(env_cfg.env.episode_length_s), seconds + 1.0)
 
 
-def check_standable(env_cfg) -> None:
-    """A ConfigError, before anything is built, when a stand check means nothing for the task's robot."""
+def check_standable(env_cfg, seconds: float = DEFAULT_SECONDS) -> None:
+    """A ConfigError, before anything is built, when a stand check of ``seconds`` means nothing for the task's
+    robot or its episode ends sooner."""
     if env_cfg.asset.fix_base_link:
         raise ConfigError("asset.fix_base_link is True: a robot welded to the world cannot stand; "
                           "pass --set asset.fix_base_link=False")
     if not env_cfg.asset.foot_name:
         raise ConfigError("asset.foot_name is empty: the stand check weighs the feet; name the foot links' "
                           "substring with --set asset.foot_name=<substring>")
+    if seconds >= env_cfg.env.episode_length_s:
+        raise ConfigError(f"env.episode_length_s = {env_cfg.env.episode_length_s} ends the episode before the "
+                          f"{seconds:g} s stand check: set it above {seconds:g} or lower --seconds")
 
 
 def target_height(env_cfg) -> float | None:
@@ -123,9 +134,7 @@ def stand_check(env, seconds: float = DEFAULT_SECONDS, window_s: float = WINDOW_
     world's stand (one StandResult per world). A world whose episode ends is judged up to the step before.
     ``progress`` prints a line at every tenth of the run."""
     cfg = env.cfg
-    if seconds >= env.max_episode_length_s:
-        raise ConfigError(f"a {seconds} s stand check needs env.episode_length_s above it, not "
-                          f"{env.max_episode_length_s}")
+    check_standable(cfg, seconds)
     n, dt, model = env.num_envs, env.dt, env.mj_model
     steps = max(1, round(seconds / dt))
     window = max(1, min(steps, round(window_s / dt)))
@@ -143,6 +152,7 @@ def stand_check(env, seconds: float = DEFAULT_SECONDS, window_s: float = WINDOW_
     fell: list[str | None] = [None] * n
     fell_at: list[float | None] = [None] * n
     max_tilt = torch.zeros(n)
+    below_since = torch.full((n,), -1.0)  # s since when the base is below FALL_HEIGHT_SHARE of its start height
     history = {"share": [], "height": [], "drift": []}  # per step; NaN once a world's episode has ended
     ticker = Progress(steps, "stand check") if progress else None
     for step in range(steps):
@@ -157,16 +167,15 @@ def stand_check(env, seconds: float = DEFAULT_SECONDS, window_s: float = WINDOW_
         touch = forces[:, others].norm(dim=-1) > TOUCH_N
         first_touch = torch.where(touch & running.unsqueeze(1) & (first_touch < 0), t, first_touch)
         max_tilt = torch.where(running, torch.maximum(max_tilt, tilt), max_tilt)
+        low = height < FALL_HEIGHT_SHARE * init_height
+        below_since = torch.where(running & ~low, -1.0, torch.where(running & low & (below_since < 0), t, below_since))
         for w in range(n):
             if fell[w] is not None:
                 continue
             if ended[w]:
-                fell[w] = "its episode ended (unstable physics)" if bool(env.unstable[w]) else \
-                    "its episode ended (a contact on asset.terminate_after_contacts_on)"
+                fell[w] = "unstable" if bool(env.unstable[w]) else "terminated"
             elif running[w] and tilt[w] > FALL_TILT_DEG:
-                fell[w] = f"its base tilted over {FALL_TILT_DEG:.0f} deg"
-            elif running[w] and height[w] < FALL_HEIGHT_SHARE * init_height:
-                fell[w] = f"its base sank below {FALL_HEIGHT_SHARE:.0%} of its start height"
+                fell[w] = "tilted"
             if fell[w] is not None:
                 fell_at[w] = t
         steps_run += running.long()
@@ -187,6 +196,9 @@ def stand_check(env, seconds: float = DEFAULT_SECONDS, window_s: float = WINDOW_
         end = max(last - 1, 0)  # its last step (the first when it ended at once, which records NaN)
         base = float(stacked["height"][end, w].nan_to_num(init_height))
         drifts = stacked["drift"][end, w].nan_to_num(0.0).tolist()
+        if fell[w] is None and below_since[w] >= 0:  # a dip while landing is no fall: it must stay down
+            fell[w] = "sank"
+            fell_at[w] = float(below_since[w])
         touching = {model.body(others[i]).name: float(first_touch[w, i])
                     for i in range(len(others)) if first_touch[w, i] >= 0}
         result = StandResult(
@@ -210,7 +222,7 @@ def _sagging(r: StandResult) -> list[str]:
 
 
 def _gains(env, joints: list[str]) -> str:
-    """The joints' P gains as 'a' or 'a-b' (N m/rad)."""
+    """The joints' stiffness as 'a' or 'a-b'."""
     kp = env.p_gains.reshape(-1, env.num_dof)[0].tolist()
     values = [kp[env.dof_names.index(j)] for j in joints]
     low, high = min(values), max(values)
@@ -221,7 +233,7 @@ def _judge(r: StandResult, env) -> None:
     """Fill ``r.problems`` (the failed criteria) and ``r.fixes`` (the likely fix)."""
     share = f"the feet carry {r.weight_share:.2f} of the weight"
     if r.fell is not None:
-        r.problems.append(f"fell at {r.fell_at:.2f} s: {r.fell}")
+        r.problems.append(f"fell at {r.fell_at:.2f} s: {FALLS[r.fell]}")
     if r.touching:
         r.problems.append(f"{', '.join(r.touching)} touch the ground")
     if abs(r.weight_share - 1.0) > WEIGHT_TOLERANCE:
@@ -234,18 +246,19 @@ def _judge(r: StandResult, env) -> None:
         return
     sagging = _sagging(r)
     joints = f"{', '.join(sagging)} ({', '.join(f'{r.joint_drift[j]:.2f}' for j in sagging)} off the default)"
-    gains = f"raise control.stiffness for {', '.join(sagging)} (now {_gains(env, sagging)} N m/rad)"
-    if r.fell is not None and "tilted" in r.fell:
+    unit = "N m s/rad" if env.cfg.control.control_type == "V" else "N m/rad"
+    gains = f"raise control.stiffness for {', '.join(sagging)} (now {_gains(env, sagging)} {unit})"
+    if r.fell == "tilted":
         r.fixes.append(f"the base tilts over {FALL_TILT_DEG:.0f} deg within {r.fell_at:.2f} s: the default pose is "
-                       f"not balanced or the gains are too low (control.stiffness: {joints}; a biped on PD alone "
-                       "may not balance: check init_state.default_joint_angles or stiffen the sagging joints)")
-    elif r.touching or (r.fell is not None and "sank" in r.fell):
+                       "not balanced (init_state.default_joint_angles) or the gains are too low (control.stiffness, "
+                       f"now {_gains(env, env.dof_names)} {unit}); a biped on PD alone may not balance")
+    elif r.touching or r.fell == "sank":
         where = f" and {', '.join(r.touching)} touch the ground" if r.touching else ""
         r.fixes.append(f"{share}{where}; the joints that sag most: {joints}")
         r.fixes.append(f"{gains} or check init_state.default_joint_angles")
-    elif r.fell is not None and "unstable" in r.fell:
+    elif r.fell == "unstable":
         r.fixes.append("the physics went unstable: lower sim.dt or the gains (control.stiffness, control.damping)")
-    elif r.fell is not None:
+    elif r.fell == "terminated":
         r.fixes.append("a termination contact ended the episode: check asset.terminate_after_contacts_on and "
                        f"the pose ({joints})")
     else:
@@ -265,7 +278,7 @@ def format_report(result: StandResult, name: str) -> str:
     lines.append(height + ")")
     lines.append(f"  max joint drift           {result.drift:.3f} rad ({result.drift_joint})")
     lines.append(f"  max base tilt             {result.max_tilt_deg:.1f} deg")
-    fell = f"at {result.fell_at:.2f} s: {result.fell}" if result.fell else "no"
+    fell = f"at {result.fell_at:.2f} s: {FALLS[result.fell]}" if result.fell else "no"
     lines.append(f"  fell                      {fell}")
     lines.append(f"verdict: {result.verdict}")
     for problem in result.problems:
