@@ -1,2 +1,3 @@
 """Robot descriptions: xacro -> URDF (+ meshes) -> MjSpec with floor, motors, lights and camera
-(description.py), and the DOF test of a new robot (dof_test.py)."""
+(description.py), and the first tests of a new robot: its joints one by one (dof_test.py), its stand at the
+default pose (stand_check.py)."""
