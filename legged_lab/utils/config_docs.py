@@ -309,7 +309,8 @@ a description, edit the comment in the config.
 
 The scripts that build a task (`train.py`, `play.py`, `evaluate.py`, `sim2sim.py`, `dof_test.py`,
 `stand_check.py`, `export_mjcf.py`, `terrain_image.py`, `record_actuator_log.py`, `benchmark.py`,
-`time_to_walk.py`, and those of `benchmarks/` but `robot_gallery.py` and `count_torch_ops.py`) take `--set KEY=VALUE`, repeatable:
+`time_to_walk.py`, and those of `benchmarks/` but `robot_gallery.py` and `count_torch_ops.py`) take
+`--set KEY=VALUE`, repeatable:
 
     python scripts/train.py --task=anymal_flat --headless --set rewards.scales.torques=-1e-4 \\
         --set algorithm.learning_rate=5e-4
