@@ -43,6 +43,21 @@ def test_gains_divided_by_20_do_not_stand_and_the_verdict_names_the_gains(capsys
     assert "THIGH" in out  # the legs fold until the thighs touch the ground
 
 
+def test_a1_at_a_twentieth_of_its_gains_folds_onto_its_base_and_the_fix_names_its_knees():
+    env_cfg, _ = task_registry.get_cfgs("a1_flat")
+    env_cfg.env.num_envs = 1
+    at_rest(env_cfg, 1.0)
+    env_cfg.control.stiffness, env_cfg.control.damping = {"joint": 1.0}, {"joint": 0.025}
+    torch.manual_seed(0)
+    env = task_registry.get_task("a1_flat").env_class(cfg=env_cfg, device="cpu")
+    (result,) = stand_check(env, 1.0)
+    assert result.fell == "terminated" and result.seconds == pytest.approx(result.fell_at)  # the base touched
+    assert result.base_height < 0.6 * 0.42 and result.verdict == "does not stand"
+    assert set(result.fixes[-1].split(" (now")[0].split("for ")[1].split(", ")) == {
+        "FL_calf_joint", "FR_calf_joint", "RL_calf_joint", "RR_calf_joint"}
+    assert "(now 1 N m/rad)" in result.fixes[-1] and "termination contact (base)" in result.fixes[0]
+
+
 def test_the_script_exits_0_when_the_robot_stands(capsys):
     with pytest.raises(SystemExit) as exit_:
         script.main(["--task=anymal_flat", "--seconds=1"])

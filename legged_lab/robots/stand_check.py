@@ -202,7 +202,7 @@ def stand_check(env, seconds: float = DEFAULT_SECONDS, window_s: float = WINDOW_
         touching = {model.body(others[i]).name: float(first_touch[w, i])
                     for i in range(len(others)) if first_touch[w, i] >= 0}
         result = StandResult(
-            seconds=last * dt, weight_share=share, touching=touching,
+            seconds=(last + int(not running[w])) * dt, weight_share=share, touching=touching,
             base_height=base, init_height=init_height, target_height=target_height(cfg),
             max_tilt_deg=float(max_tilt[w]), joint_drift=dict(zip(env.dof_names, drifts, strict=True)),
             fell=fell[w], fell_at=fell_at[w], problems=[], fixes=[])
@@ -248,19 +248,24 @@ def _judge(r: StandResult, env) -> None:
     joints = f"{', '.join(sagging)} ({', '.join(f'{r.joint_drift[j]:.2f}' for j in sagging)} off the default)"
     unit = "N m s/rad" if env.cfg.control.control_type == "V" else "N m/rad"
     gains = f"raise control.stiffness for {', '.join(sagging)} (now {_gains(env, sagging)} {unit})"
+    low = FALL_HEIGHT_SHARE * r.init_height
+    terminating = [env.mj_model.body(i).name for i in env.termination_contact_indices.tolist()]
     if r.fell == "tilted":
         r.fixes.append(f"the base tilts over {FALL_TILT_DEG:.0f} deg within {r.fell_at:.2f} s: the default pose is "
                        "not balanced (init_state.default_joint_angles) or the gains are too low (control.stiffness, "
                        f"now {_gains(env, env.dof_names)} {unit}); a biped on PD alone may not balance")
-    elif r.touching or r.fell == "sank":
-        where = f" and {', '.join(r.touching)} touch the ground" if r.touching else ""
-        r.fixes.append(f"{share}{where}; the joints that sag most: {joints}")
-        r.fixes.append(f"{gains} or check init_state.default_joint_angles")
     elif r.fell == "unstable":
         r.fixes.append("the physics went unstable: lower sim.dt or the gains (control.stiffness, control.damping)")
+    elif r.touching or r.fell == "sank" or (r.fell == "terminated" and r.base_height < low):
+        where = [f"{', '.join(r.touching)} touch the ground"] if r.touching else []
+        if r.fell == "terminated":
+            where.append(f"a termination contact ({', '.join(terminating)}) ended the episode")
+        r.fixes.append(f"{' and '.join([share, *where])}; the joints that sag most: {joints}")
+        r.fixes.append(f"{gains} or check init_state.default_joint_angles")
     elif r.fell == "terminated":
-        r.fixes.append("a termination contact ended the episode: check asset.terminate_after_contacts_on and "
-                       f"the pose ({joints})")
+        r.fixes.append(f"a termination contact ({', '.join(terminating)}) ended the episode with the base up at "
+                       f"{r.base_height:.3f} m: check asset.terminate_after_contacts_on and "
+                       "init_state.default_joint_angles")
     else:
         r.fixes.append(f"{share} after {r.seconds:.1f} s with nothing else touching: the robot has not settled; "
                        "raise control.damping or run longer (--seconds)")
