@@ -28,7 +28,7 @@ def check(args) -> bool:
     options = TaskOptions.from_args(args)
     options = options.replace(device=options.device or "cpu", num_envs=1)
     env_cfg, train_cfg = task_registry.get_cfgs(task)
-    at_rest(env_cfg, args.seconds)
+    at_rest(task_registry.get_task(task).env_class, env_cfg, args.seconds)
     task_registry.apply_options(env_cfg, train_cfg, options)  # --set wins over the check's settings
     check_standable(env_cfg, args.seconds)
     task_registry.check_cfgs(task, env_cfg, train_cfg)

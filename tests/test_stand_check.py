@@ -10,7 +10,7 @@ import pytest
 import torch
 
 from legged_lab import task_registry
-from legged_lab.robots.stand_check import WEIGHT_TOLERANCE, _tilt_deg, at_rest, stand_check
+from legged_lab.robots.stand_check import WEIGHT_TOLERANCE, at_rest, stand_check, tilt_deg
 from scripts import stand_check as script
 
 WEAK = [f"--set=control.{gain}.{joint}={value / 20}" for gain, value in (("stiffness", 80.0), ("damping", 2.0))
@@ -20,14 +20,14 @@ WEAK = [f"--set=control.{gain}.{joint}={value / 20}" for gain, value in (("stiff
 def test_anymal_flat_stands_on_its_feet_at_the_default_pose():
     env_cfg, _ = task_registry.get_cfgs("anymal_flat")
     env_cfg.env.num_envs = 1
-    at_rest(env_cfg, 1.5)
+    at_rest(task_registry.get_task("anymal_flat").env_class, env_cfg, 1.5)
     torch.manual_seed(0)
     env = task_registry.get_task("anymal_flat").env_class(cfg=env_cfg, device="cpu")
     (result,) = stand_check(env, 1.5)
     assert result.weight_share == pytest.approx(1.0, abs=WEIGHT_TOLERANCE)
     assert result.touching == {} and result.fell is None
     assert 0.45 < result.base_height < 0.55  # down from its 0.6 m start onto its legs
-    assert result.max_tilt_deg < 5.0
+    assert result.maxtilt_deg < 5.0
     assert result.verdict == "stands" and result.problems == [] and result.fixes == []
 
 
@@ -46,7 +46,7 @@ def test_gains_divided_by_20_do_not_stand_and_the_verdict_names_the_gains(capsys
 def test_a1_at_a_twentieth_of_its_gains_folds_onto_its_base_and_the_fix_names_its_knees():
     env_cfg, _ = task_registry.get_cfgs("a1_flat")
     env_cfg.env.num_envs = 1
-    at_rest(env_cfg, 1.0)
+    at_rest(task_registry.get_task("a1_flat").env_class, env_cfg, 1.0)
     env_cfg.control.stiffness, env_cfg.control.damping = {"joint": 1.0}, {"joint": 0.025}
     torch.manual_seed(0)
     env = task_registry.get_task("a1_flat").env_class(cfg=env_cfg, device="cpu")
@@ -83,6 +83,7 @@ def test_a_check_that_means_nothing_is_one_line_and_exit_2(argv, message, capsys
 def test_tilt_is_the_angle_of_the_base_z_axis_from_the_vertical():
     angles = [0.0, 40.0, 90.0, 180.0]
     quats = [[math.cos(math.radians(a) / 2), 0.0, math.sin(math.radians(a) / 2), 0.0] for a in angles]
-    torch.testing.assert_close(_tilt_deg(torch.tensor(quats)), torch.tensor(angles), atol=1e-3, rtol=0)
+    torch.testing.assert_close(tilt_deg(torch.tensor(quats)), torch.tensor(angles), atol=1e-3, rtol=0)
+    torch.testing.assert_close(tilt_deg(3.0 * torch.tensor(quats)), torch.tensor(angles), atol=1e-3, rtol=0)
     yaw = [math.cos(0.6), 0.0, 0.0, math.sin(0.6)]  # turning about the vertical is no tilt
-    assert float(_tilt_deg(torch.tensor([yaw]))[0]) == pytest.approx(0.0, abs=1e-3)
+    assert float(tilt_deg(torch.tensor([yaw]))[0]) == pytest.approx(0.0, abs=1e-3)

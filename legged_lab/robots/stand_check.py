@@ -9,15 +9,15 @@ env's public state:
 - the weight share on the feet: the feet's vertical contact force over the last ``window_s``, divided by
   the robot's weight (total mass times gravity);
 - contacts on other bodies (calves, thighs, the base) at any step;
-- the base height at the end above the ground it started over, against ``init_state.pos`` z and, where the task sets
-  it, ``rewards.base_height_target``;
+- the base height at the end above the ground it started over, against ``init_state.pos`` z and, where the
+  task sets it, ``rewards.base_height_target``;
 - the largest drift of a joint from its default angle at the end;
 - whether it fell: the base tilting more than ``FALL_TILT_DEG``, ending the run below ``FALL_HEIGHT_SHARE``
   of its start height, or its episode ending (a termination contact or unstable physics).
 
 It stands when it did not fall, nothing but the feet touched the ground and the feet carry the weight within
-``WEIGHT_TOLERANCE``. Otherwise the result names the likely fix: the gains of the joints that move the
-bodies touching the ground, the default angles, or the damping.
+``WEIGHT_TOLERANCE``. Otherwise the result names the likely fix: the stiffness of the joints that sag most
+from their default angles, the default angles themselves, or the damping.
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ class StandResult:
     base_height: float  # m above the starting ground, at the end
     init_height: float  # m, init_state.pos z
     target_height: float | None  # m, rewards.base_height_target where the task sets it
-    max_tilt_deg: float  # deg, the largest tilt of the base
+    maxtilt_deg: float  # deg, the largest tilt of the base
     joint_drift: dict[str, float]  # joint -> |angle - default| at the end: rad (m for a prismatic joint)
     fell: str | None  # how it fell, a key of FALLS (None: it did not)
     fell_at: float | None  # s
@@ -81,12 +81,11 @@ class StandResult:
         return "stands" if self.stands else "does not stand"
 
 
-def at_rest(env_cfg, seconds: float = DEFAULT_SECONDS) -> None:
-    """Make ``env_cfg`` the stand check's: the env class's training aids off (noise, pushes), no randomized
-    friction or mass, every reset at ``init_state.pos`` and ``rot`` with the joints at their default angles and
-    nothing moving, and an episode longer than ``seconds`` (no time-out during the check)."""
-    env_cfg.noise.add_noise = False
-    env_cfg.domain_rand.push_robots = False
+def at_rest(env_class: type, env_cfg, seconds: float = DEFAULT_SECONDS) -> None:
+    """Make ``env_cfg`` the stand check's: ``env_class``'s training aids off (noise, pushes and any of its own),
+    no randomized friction or mass, every reset at ``init_state.pos`` and ``rot`` with the joints at their
+    default angles and nothing moving, and an episode longer than ``seconds`` (no time-out during the check)."""
+    env_class.without_training_aids(env_cfg)
     env_cfg.domain_rand.randomize_friction = False
     env_cfg.domain_rand.randomize_base_mass = False
     s = env_cfg.init_state
@@ -116,15 +115,15 @@ def target_height(env_cfg) -> float | None:
     """rewards.base_height_target where the task sets it (its base_height term is on, or the value is not the
     base config's), else None."""
     r = env_cfg.rewards
-    if r.scales.base_height != 0 or r.base_height_target != LeggedRobotCfg.rewards.base_height_target:
+    if getattr(r.scales, "base_height", 0.0) != 0 or r.base_height_target != LeggedRobotCfg.rewards.base_height_target:
         return float(r.base_height_target)
     return None
 
 
-def _tilt_deg(quat: torch.Tensor) -> torch.Tensor:
+def tilt_deg(quat: torch.Tensor) -> torch.Tensor:
     """Angle between the base's z axis and the world's (quaternion w, x, y, z), in degrees."""
     x, y = quat[:, 1], quat[:, 2]
-    cos = (1.0 - 2.0 * (x * x + y * y)) / quat.square().sum(1)
+    cos = 1.0 - 2.0 * (x * x + y * y) / quat.square().sum(1)
     return torch.rad2deg(torch.acos(cos.clamp(-1.0, 1.0)))
 
 
@@ -162,7 +161,7 @@ def stand_check(env, seconds: float = DEFAULT_SECONDS, window_s: float = WINDOW_
         running &= ~ended
         height = env.root_pos[:, 2].cpu() - ground
         drift = (env.dof_pos - env.default_dof_pos).abs().cpu()
-        tilt = _tilt_deg(env.root_quat.cpu())
+        tilt = tilt_deg(env.root_quat.cpu())
         forces = env.contact_forces.cpu()
         touch = forces[:, others].norm(dim=-1) > TOUCH_N
         first_touch = torch.where(touch & running.unsqueeze(1) & (first_touch < 0), t, first_touch)
@@ -204,7 +203,7 @@ def stand_check(env, seconds: float = DEFAULT_SECONDS, window_s: float = WINDOW_
         result = StandResult(
             seconds=(last + int(not running[w])) * dt, weight_share=share, touching=touching,
             base_height=base, init_height=init_height, target_height=target_height(cfg),
-            max_tilt_deg=float(max_tilt[w]), joint_drift=dict(zip(env.dof_names, drifts, strict=True)),
+            maxtilt_deg=float(max_tilt[w]), joint_drift=dict(zip(env.dof_names, drifts, strict=True)),
             fell=fell[w], fell_at=fell_at[w], problems=[], fixes=[])
         _judge(result, env)
         results.append(result)
@@ -282,7 +281,7 @@ def format_report(result: StandResult, name: str) -> str:
         height += f", rewards.base_height_target {result.target_height:.3f} m"
     lines.append(height + ")")
     lines.append(f"  max joint drift           {result.drift:.3f} rad ({result.drift_joint})")
-    lines.append(f"  max base tilt             {result.max_tilt_deg:.1f} deg")
+    lines.append(f"  max base tilt             {result.maxtilt_deg:.1f} deg")
     fell = f"at {result.fell_at:.2f} s: {FALLS[result.fell]}" if result.fell else "no"
     lines.append(f"  fell                      {fell}")
     lines.append(f"verdict: {result.verdict}")
