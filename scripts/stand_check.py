@@ -42,7 +42,8 @@ def check(args) -> bool:
 def main(argv=None) -> None:
     parser = build_parser("Stand a task's robot at its default pose and say whether it stands "
                           "(exit 0: it stands, 1: it does not).",
-                          without=(*TRAINING_FLAGS, *LOADING_FLAGS, "--num_envs", "--headless", "--seed"))
+                          without=(*TRAINING_FLAGS, *LOADING_FLAGS, "--num_envs", "--headless", "--seed", "--device"))
+    parser.add_argument("--device", type=str, help="cpu, cuda or cuda:N (default: cpu, where one world runs fastest)")
     parser.add_argument("--seconds", type=positive_float, default=DEFAULT_SECONDS,
                         help=f"simulated time at the default pose (s, default {DEFAULT_SECONDS:g})")
     args = parse_args(parser, argv)
