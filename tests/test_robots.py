@@ -8,6 +8,7 @@ frame's position in the base frame at zero joint angles.
 
 from __future__ import annotations
 
+import copy
 import math
 
 import mujoco
@@ -89,7 +90,7 @@ def test_cassie_carries_its_weight_on_its_feet_at_the_default_pose():
     # it tips over within a second (a biped on PD alone does not balance). With every gain 10 x (1 ms physics
     # keeps that PD stable) it stands long enough to weigh it: 0.3-0.7 s after a 2 mm drop.
     stiff = _env("cassie_flat", 2, pos=[0.0, 0.0, 0.857])
-    cfg = stiff.cfg
+    cfg = copy.deepcopy(stiff.cfg)  # a built env's config is sealed; its copy is an ordinary one
     cfg.sim.dt, cfg.control.decimation = 0.001, 20
     cfg.control.stiffness = {k: 10.0 * v for k, v in cfg.control.stiffness.items()}
     cfg.control.damping = {k: math.sqrt(10.0) * v for k, v in cfg.control.damping.items()}
