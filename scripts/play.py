@@ -62,14 +62,14 @@ def prepare_play_cfg(env_cfg, num_envs: int | None = None, overridden: set[str] 
 
 
 class TraceRecorder:
-    """The env's play_traces() of every step, for the plot."""
+    """The env's report.play_traces() of every step, for the plot."""
 
     def __init__(self, env) -> None:
         self.env = env
         self.traces: dict[str, dict[str, list]] = {}
 
     def __call__(self) -> None:
-        for panel, lines in self.env.play_traces().items():
+        for panel, lines in self.env.report.play_traces().items():
             for label, value in lines.items():
                 self.traces.setdefault(panel, {}).setdefault(label, []).append(value.detach().clone())
 

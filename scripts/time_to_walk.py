@@ -9,10 +9,10 @@ timed from just before that process starts. After it ends:
 - a velocity-tracking task: the run's tensorboard events give, for every threshold (a fraction of the
   ``tracking_lin_vel`` term's scale; default 0.7 and 0.8), the first iteration whose
   ``Episode_Reward/tracking_lin_vel`` reaches it, its wall time from the start and the env steps until then;
-- a task judged in evaluation (its env class's ``evaluation_measure``; CubeBot: the mean height of corner 0 over
-  the second half of an episode, default threshold 0.5 m): train.py saves a checkpoint every --save_interval
-  iterations, and each is evaluated in turn over --episodes episodes as scripts/evaluate.py does (training aids
-  off); the first checkpoint whose mean reaches a threshold counts from when it was written. The evaluations
+- a task judged in evaluation (the ``evaluation_measure`` of its env class's report; CubeBot: the mean height of
+  corner 0 over the second half of an episode, default threshold 0.5 m): train.py saves a checkpoint every
+  --save_interval iterations, and each is evaluated in turn over --episodes episodes as scripts/evaluate.py does
+  (training aids off); the first checkpoint whose mean reaches a threshold counts from when it was written. The evaluations
   run after the training and are not part of its time.
 The set-up time is the one train.py prints (from the start of the env build to the first iteration), after its
 imports and start-up (Python, torch, Warp, MuJoCo Warp; train.py prints both), with train.py's breakdowns of
@@ -55,10 +55,10 @@ def task_measure(task: str, overrides: list[str]) -> tuple[str, str, float] | No
     env_cfg, _ = task_registry.get_cfgs(task, TaskOptions(overrides=tuple(overrides)))
     if getattr(env_cfg.rewards.scales, "tracking_lin_vel", 0):
         return None
-    measure = task_registry.get_task(task).env_class.evaluation_measure
+    measure = task_registry.get_task(task).env_class.report_class.evaluation_measure
     if measure is None:
-        raise ConfigError(f"task {task} has no tracking_lin_vel reward and its env class no evaluation_measure: "
-                          "time_to_walk has nothing to judge it by")
+        raise ConfigError(f"task {task} has no tracking_lin_vel reward and its env class's report no "
+                          "evaluation_measure: time_to_walk has nothing to judge it by")
     return measure
 
 

@@ -21,7 +21,7 @@ import torch
 
 from legged_lab.deploy.bundle import Bundle
 from legged_lab.deploy.mujoco_robot import MujocoRobot, OnnxPolicy, Perturbation
-from legged_lab.deploy.observations import quat_rotate_inverse
+from legged_lab.deploy.state import quat_rotate_inverse
 from legged_lab.utils.plots import plot_traces
 
 # The scripted commands: a label and, per command (lin_vel_x, lin_vel_y, ang_vel_yaw), a fraction of the range's
@@ -242,7 +242,7 @@ def compare(env, policy, bundle: Bundle, task: str, checkpoint: Path, segment_s:
     env.reset()
     start = (env.sim.qpos[0].cpu().numpy().astype(np.float64), env.sim.qvel[0].cpu().numpy().astype(np.float64))
     robot = MujocoRobot(bundle, perturbation)
-    judged = env.judged_bodies()
+    judged = env.report.judged_bodies()
     names = list(judged.values())
     traces = {SIMULATORS[0]: run_warp(env, policy, commands, names),
               SIMULATORS[1]: run_mujoco(robot, OnnxPolicy(bundle), commands, start, names)}

@@ -64,16 +64,13 @@ def evaluate_policy(env, policy, episodes: int, progress: Callable[[str], None] 
                     value = value / half_counts.clamp(min=1.0)
                 per_episode.setdefault(key, []).append(value)
     out = {k: torch.cat(v)[:episodes] for k, v in per_episode.items()}
-    out.update({k: v[:episodes] for k, v in env.episode_summary(out).items()})
+    out.update({k: v[:episodes] for k, v in env.report.episode_summary(out).items()})
     return out
 
 
 def episode_quantities(env) -> list[str]:
-    """The names of evaluate_policy's per-episode results for ``env``, in its order."""
-    names = ["reward/total", *(f"reward/{name}" for name in env.step_rewards)]
-    names += [f"{metric}/{aggregate}" for metric in env.task_metrics() for aggregate in ("sum", "second_half_mean")]
-    names += list(env.episode_summary({name: torch.zeros(1, device=env.device) for name in names}))
-    return names
+    """The names of evaluate_policy's per-episode results for ``env``, in its order (the task report's list)."""
+    return env.report.episode_quantities()
 
 
 def _add(sums: dict, key: str, value: torch.Tensor) -> None:

@@ -103,13 +103,8 @@ def restore_curriculum(env, infos: dict | None) -> None:
     if levels.numel() != env.num_envs:  # another world count: each world draws one of the saved levels
         levels = levels[torch.randint(levels.numel(), (env.num_envs,), device=levels.device)]
     env.assign_tiles(levels.clamp(0, env.max_terrain_level - 1))
-    # This reset moves the robots, it does not end an episode the curriculum should judge.
-    ready = env._curriculum_ready.clone()
-    env._curriculum_ready.fill_(False)
-    try:
+    with env.curriculum.paused():  # this reset moves the robots, it does not end an episode to judge
         env.reset()
-    finally:
-        env._curriculum_ready.copy_(ready)
 
 
 class Runner(OnPolicyRunner):

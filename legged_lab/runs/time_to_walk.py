@@ -1,7 +1,7 @@
 """When a run first did what its task asks. A velocity-tracking task: the first iteration at which its logged
 ``Episode_Reward/tracking_lin_vel`` reaches a share of the term's scale (rsl-rl logs the episode sum per
 second of episode, so perfect tracking logs the scale), its wall time and the env steps taken until then. A
-task judged in evaluation (an env class's ``evaluation_measure``, e.g. CubeBot's corner height): every
+task judged in evaluation (the ``evaluation_measure`` of its env class's report, e.g. CubeBot's corner height): every
 checkpoint of the run evaluated in turn, and the first whose mean over the episodes reaches a threshold, timed
 by when it was written. scripts/time_to_walk.py measures either for fresh trainings and draws it with ``plot``."""
 

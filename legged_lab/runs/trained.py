@@ -32,12 +32,12 @@ class TrainedPolicy:
 
 def judged_cfgs(task: str, options: TaskOptions, keep_training_aids: bool = False):
     """The task's env and train configs as play and evaluation use them: without the training aids its
-    env class names (``without_training_aids``), then ``options`` (which win). A task no loaded file
+    env class names (its report's ``without_training_aids``), then ``options`` (which win). A task no loaded file
     registers is looked up in the runs, which record the config file that registered it."""
     load_task_file_of_run(task, options)
     env_cfg, train_cfg = task_registry.get_cfgs(task)
     if not keep_training_aids:
-        task_registry.get_task(task).env_class.without_training_aids(env_cfg)
+        task_registry.get_task(task).env_class.report_class.without_training_aids(env_cfg)
     task_registry.apply_options(env_cfg, train_cfg, options)
     return env_cfg, train_cfg
 

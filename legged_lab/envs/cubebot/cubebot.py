@@ -1,8 +1,9 @@
 """CubeBot: a 0.3 m cube with a velocity-controlled reaction wheel on each face.
 
 Rewarded for the height of its first corner bumper, it learns to stand on an edge and then on a
-corner. The base class does the control, resets and bookkeeping; this class changes the reset pose
-(uniformly random orientation, resting on the floor), the observation terms and the rewards.
+corner. The base class does the control, resets and bookkeeping; this class adds its terms
+(legged_lab.envs.cubebot.terms), changes the reset pose (uniformly random orientation, resting on the floor) and
+reports the corner's height.
 """
 
 from __future__ import annotations
@@ -12,24 +13,60 @@ import math
 import torch
 
 from legged_lab.envs.base.legged_robot import LeggedRobot
-from legged_lab.envs.base.terms import observation
+from legged_lab.envs.base.task_report import TaskReport
+from legged_lab.envs.cubebot import terms as cubebot_terms
 from legged_lab.utils.config import ConfigError
 from legged_lab.utils.math import quat_mul_matrix, quat_rotate, where_into
 from legged_lab.utils.validation import FRACTION, NON_NEGATIVE, one_of
 
 
+class CubeBotReport(TaskReport):
+    """CubeBot is judged by the height of its rewarded corner."""
+
+    # learned once corner 0 stays at 0.5 m or higher (an edge holds it near 0.45 m) over the episodes' second halves
+    evaluation_measure = ("corner_height/second_half_mean", "m", 0.5)
+
+    @classmethod
+    def without_training_aids(cls, cfg) -> None:
+        super().without_training_aids(cfg)
+        cfg.init_state.corner_start_fraction = 0.0  # judged from the task's uniformly random resets
+
+    def task_metrics(self) -> dict[str, torch.Tensor]:
+        env = self.env
+        return {"corner_height": env.corner_height, "wheel_speed_penalty": env.reward_term("wheel_speed")}
+
+    def episode_summary(self, episode: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        # Face 0.33 m, edge about 0.45 m, corner about 0.55 m: 0.5 m separates a corner from an edge.
+        return {"standing_on_corner": (episode["corner_height/second_half_mean"] >= 0.5).float()}
+
+    def judged_bodies(self) -> dict[str, str]:
+        return {"corner height": self.env.cfg.asset.reward_corner}
+
+    def play_traces(self, num_worlds: int = 3) -> dict[str, dict[str, torch.Tensor]]:
+        env = self.env
+        k = min(num_worlds, env.num_envs)
+        wheels = {f"env{w} {name.replace('_joint', '')}": env.dof_vel[w, i]
+                  for w in range(k) for i, name in enumerate(env.dof_names)}
+        return {
+            "wheel velocities (rad/s)": wheels,
+            "first corner height (m)": {f"env{w}": env.corner_height[w] for w in range(k)},
+        }
+
+
 class CubeBot(LeggedRobot):
+    """A cube with a reaction wheel on each face, rewarded for the height of one corner (module docstring)."""
+
     config_rules = LeggedRobot.config_rules + (
         ("commands.num_commands", one_of(0)),  # the cube is commanded nothing: no term reads a command
         ("init_state.corner_start_fraction", FRACTION),  # a share of the resets
         ("init_state.corner_start_tilt", NON_NEGATIVE),
         ("init_state.drop_height", NON_NEGATIVE),
     )
-    # learned once corner 0 stays at 0.5 m or higher (an edge holds it near 0.45 m) over the episodes' second halves
-    evaluation_measure = ("corner_height/second_half_mean", "m", 0.5)
+    terms = LeggedRobot.terms + (cubebot_terms,)
+    report_class = CubeBotReport
 
-    def _init_bodies(self) -> None:
-        super()._init_bodies()
+    def build_task(self) -> None:
+        """The corner bodies (asset.reward_corner must be one), their offsets and the corner-up pose."""
         names, corner = self.robot.body_names, self.cfg.asset.reward_corner
         corners = sorted((n for n in names if n.startswith("corner_")), key=lambda n: int(n.split("_")[1]))
         if corner not in corners:
@@ -37,9 +74,6 @@ class CubeBot(LeggedRobot):
                               f"{', '.join(corners) or 'none'}")
         self.corner_indices = torch.tensor([names.index(n) for n in corners], dtype=torch.long, device=self.device)
         self.first_corner = names.index(corner)
-
-    def _init_buffers(self) -> None:
-        super()._init_buffers()
         # Corner centres in the cube's frame (they are children of the root body), for the reset pose.
         self.corner_offsets = torch.tensor(self.mj_model.body_pos[self.corner_indices.cpu().numpy()],
                                            dtype=torch.float32, device=self.device)
@@ -50,8 +84,8 @@ class CubeBot(LeggedRobot):
         self._tilt_std = torch.tensor([tilt, tilt, 0.0], device=self.device)  # no yaw: it only turns the cube
         self.max_wheel_speed = self.cfg.control.action_scale
 
-    def _reset_root_states(self, mask: torch.Tensor) -> None:
-        super()._reset_root_states(mask)
+    def reset_root_states(self, mask: torch.Tensor) -> None:
+        super().reset_root_states(mask)
         share = self.cfg.init_state.corner_start_fraction
         if share > 0.0:  # some resets start on the corner pose instead (reference-state initialization)
             on_corner = mask & (torch.rand(self.num_envs, device=self.device) < share)
@@ -89,7 +123,7 @@ class CubeBot(LeggedRobot):
         self._rest_on_floor(torch.ones(self.num_envs, dtype=torch.bool, device=self.device), 5e-4)
         self.sim.qvel.zero_()
         self.sim.forward()
-        self._refresh_base_state()
+        self.refresh_base_state()
 
     @property
     def wheel_speed_normalized(self) -> torch.Tensor:
@@ -98,57 +132,3 @@ class CubeBot(LeggedRobot):
     @property
     def corner_height(self) -> torch.Tensor:
         return self.body_pos[:, self.first_corner, 2]
-
-    # observation terms (no noise: the write-up adds none)
-    @observation(scale="root_pos")
-    def _obs_root_pos(self):
-        return self.root_pos
-
-    def _obs_root_quat(self):
-        return self.root_quat
-
-    @observation(scale="lin_vel")
-    def _obs_root_lin_vel(self):
-        return self.root_lin_vel_w
-
-    @observation(scale="ang_vel")
-    def _obs_root_ang_vel(self):
-        return quat_rotate(self.root_quat, self.root_ang_vel_b)
-
-    @observation(scale="wheel_vel")
-    def _obs_wheel_vel(self):
-        return self.dof_vel
-
-    # reward terms
-    def _reward_corner_height(self):
-        return self.corner_height
-
-    def _reward_wheel_speed(self):
-        return torch.mean(torch.square(self.wheel_speed_normalized), dim=1)
-
-    # evaluation and plots
-    @classmethod
-    def without_training_aids(cls, cfg) -> None:
-        super().without_training_aids(cfg)
-        cfg.init_state.corner_start_fraction = 0.0  # judged from the task's uniformly random resets
-
-    def task_metrics(self) -> dict[str, torch.Tensor]:
-        """Per-step, per-env quantities that evaluate.py aggregates."""
-        return {"corner_height": self.corner_height, "wheel_speed_penalty": self._reward_wheel_speed()}
-
-    def episode_summary(self, episode: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-        # Face 0.33 m, edge about 0.45 m, corner about 0.55 m: 0.5 m separates a corner from an edge.
-        return {"standing_on_corner": (episode["corner_height/second_half_mean"] >= 0.5).float()}
-
-    def judged_bodies(self) -> dict[str, str]:
-        return {"corner height": self.cfg.asset.reward_corner}
-
-    def play_traces(self, num_worlds: int = 3) -> dict[str, dict[str, torch.Tensor]]:
-        k = min(num_worlds, self.num_envs)
-        wheels = {f"env{w} {name.replace('_joint', '')}": self.dof_vel[w, i]
-                  for w in range(k) for i, name in enumerate(self.dof_names)}
-        return {
-            "wheel velocities (rad/s)": wheels,
-            "first corner height (m)": {f"env{w}": self.corner_height[w] for w in range(k)},
-        }
-
