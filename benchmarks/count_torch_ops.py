@@ -21,7 +21,7 @@ from legged_lab.runs.runner import make_runner
 from legged_lab.utils.cli import ArgumentParser, run_or_exit
 
 # The parts of an env step the ops are attributed to (innermost wins: resets also refresh observations' inputs).
-PHASES = ("_refresh_base_state", "_post_physics_step_callback", "check_termination", "compute_reward", "reset_idx",
+PHASES = ("refresh_base_state", "update_commands", "check_termination", "compute_reward", "reset_idx",
           "compute_observations", "_update_logs")
 
 

@@ -37,7 +37,7 @@ def main() -> None:
         for _ in range(args.steps):
             obs, _, dones, extras = env.step(policy(obs))
             fell |= dones.bool() & ~extras["time_outs"].bool()
-            tracking += float(env._reward_tracking_lin_vel().mean())
+            tracking += float(env.reward_term("tracking_lin_vel").mean())
     friction = env.friction_coeffs[:, 0]
     print(f"{trained.checkpoint}: {env.num_envs} worlds, {args.steps} steps")
     print("friction      worlds  fell")

@@ -12,8 +12,8 @@ timed from just before that process starts. After it ends:
 - a task judged in evaluation (the ``evaluation_measure`` of its env class's report; CubeBot: the mean height of
   corner 0 over the second half of an episode, default threshold 0.5 m): train.py saves a checkpoint every
   --save_interval iterations, and each is evaluated in turn over --episodes episodes as scripts/evaluate.py does
-  (training aids off); the first checkpoint whose mean reaches a threshold counts from when it was written. The evaluations
-  run after the training and are not part of its time.
+  (training aids off); the first checkpoint whose mean reaches a threshold counts from when it was written. The
+  evaluations run after the training and are not part of its time.
 The set-up time is the one train.py prints (from the start of the env build to the first iteration), after its
 imports and start-up (Python, torch, Warp, MuJoCo Warp; train.py prints both), with train.py's breakdowns of
 the set-up (robot, simulator, first reset, runner) and, on CUDA, of the first iteration's one-off work (the

@@ -98,7 +98,7 @@ def clean(env: LeggedRobot) -> LeggedRobot:
     for sums in (env.episode_sums, env.last_episode_sums):
         for total in sums.values():
             total.zero_()
-    env._refresh_base_state()
+    env.refresh_base_state()
     return env
 
 

@@ -16,7 +16,7 @@ import torch
 
 from legged_lab import task_registry
 from legged_lab.envs.cubebot.corner_balance import CornerBalancePD
-from legged_lab.envs.cubebot.cubebot import CubeBot
+from legged_lab.envs.cubebot.cubebot import CubeBot, CubeBotReport
 from legged_lab.runs.evaluation import episode_quantities, evaluate_policy
 from legged_lab.utils.config import ConfigError
 from legged_lab.utils.math import quat_rotate
@@ -73,7 +73,7 @@ def _place(env: CubeBot, z: float) -> None:
     env.root_ang_vel_b.zero_()
     env.dof_vel.zero_()
     env.sim.forward()
-    env._refresh_base_state()
+    env.refresh_base_state()
 
 
 def _wheel(env: CubeBot, name: str) -> int:
@@ -96,7 +96,7 @@ def test_resting_on_face_corner_height(cube_env):
     # corner_0 is the (+,+,+) corner: on top, 0.3 m above the bottom bumper centres (at 0.03 m).
     torch.testing.assert_close(env.corner_height, torch.full((env.num_envs,), 2 * HALF + BUMPER),
                                atol=5e-3, rtol=0)
-    assert torch.equal(env._reward_corner_height(), env.corner_height)
+    assert torch.equal(env.reward_term("corner_height"), env.corner_height)
     # It is corner_0's body height, and it is on top of all the corners.
     assert torch.equal(env.corner_height, env.body_pos[:, env.corner_indices[0], 2])
     assert torch.all(env.body_pos[:, env.corner_indices, 2].argmax(dim=1) == 0)
@@ -339,17 +339,20 @@ def test_evaluation_metric_sums_are_consistent_with_reward_terms(cube_env, evalu
 def test_the_evaluation_measure_is_one_of_the_quantities_evaluation_reports(cube_env, evaluated):
     table, _ = evaluated
     assert episode_quantities(cube_env) == list(table)  # the names, in evaluate_policy's order
-    assert CubeBot.evaluation_measure[0] in table
+    assert CubeBot.report_class.evaluation_measure[0] in table
 
 
 def test_a_misspelled_evaluation_measure_fails_when_the_env_is_built():
-    class Misspelled(CubeBot):
+    class Misspelled(CubeBotReport):
         evaluation_measure = ("corner_hieght/second_half_mean", "m", 0.5)
+
+    class MisspelledCube(CubeBot):
+        report_class = Misspelled
 
     with pytest.raises(ConfigError, match=r"Misspelled.evaluation_measure names 'corner_hieght/second_half_mean', "
                                           r"which evaluation does not report; it reports: reward/total, .*"
                                           r"corner_height/second_half_mean"):
-        Misspelled(_cubebot_cfg(1), device="cpu")
+        MisspelledCube(_cubebot_cfg(1), device="cpu")
 
 
 # ------------------------------------------------------------------------------------------------

@@ -28,8 +28,8 @@ def test_friction_and_base_mass_differ_per_world(make_anymal_cfg):
     # Other bodies keep their URDF mass.
     torch.testing.assert_close(mass[:, 2:], torch.tensor(env.mj_model.body_mass[2:], dtype=torch.float32).expand(6, -1))
     # The critic's privileged terms expose them.
-    torch.testing.assert_close(env._obs_friction(), env.friction_coeffs)
-    torch.testing.assert_close(env._obs_added_mass(), env.added_mass)
+    torch.testing.assert_close(env.observation_term("friction"), env.friction_coeffs)
+    torch.testing.assert_close(env.observation_term("added_mass"), env.added_mass)
 
     # A heavier base presses harder on the ground: after settling, foot forces follow each world's mass.
     zeros = torch.zeros(6, 12)

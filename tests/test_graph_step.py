@@ -14,6 +14,7 @@ from legged_lab.algorithms.rsl_rl_compat import losses_of
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.runs.runner import make_runner, restore_curriculum
 from legged_lab.task_registry import TaskOptions
+from legged_lab.terms import rewards
 
 pytestmark = pytest.mark.skipif(not torch.cuda.is_available(), reason="CUDA graphs need a GPU")
 
@@ -192,7 +193,7 @@ class _HostReadingRobot(LeggedRobot):
     def _reward_tracking_lin_vel(self):
         if self.commands[:, 0].abs().max() > 10.0:
             return torch.zeros(self.num_envs, device=self.device)
-        return super()._reward_tracking_lin_vel()
+        return rewards.tracking_lin_vel(self, self.cfg.rewards.tracking_sigma)
 
 
 def test_a_step_that_cannot_be_captured_is_an_error_naming_the_stage_and_the_switch():

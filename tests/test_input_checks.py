@@ -112,7 +112,7 @@ def test_three_command_columns_without_a_heading_step():
     cfg.commands.num_commands = 3
     env = LeggedRobot(cfg, device="cpu")
     env.step(torch.zeros(2, env.num_actions))
-    assert env.commands.shape == (2, 3) and set(env.task_metrics()) == {"lin_vel_error", "yaw_rate_error"}
+    assert env.commands.shape == (2, 3) and set(env.report.task_metrics()) == {"lin_vel_error", "yaw_rate_error"}
 
 
 def test_cubebot_takes_no_commands(no_robot):

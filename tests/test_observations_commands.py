@@ -1,8 +1,8 @@
 """Observations, observation noise, velocity commands, unstable worlds and episode logs of anymal_flat.
 
 States are crafted by writing the simulator views (root pose/velocity, joint state) and the env's
-buffers, then calling the env's own pieces (``_refresh_base_state``, ``compute_observations``,
-``_resample_commands``, ``_post_physics_step_callback``, ``check_termination``, ``reset_idx``).
+buffers, then calling the env's own pieces (``refresh_base_state``, ``compute_observations``,
+``velocity_commands.resample``, ``update_commands``, ``check_termination``, ``reset_idx``).
 Every expected number below is worked out by hand in the test, not recomputed with the env's formula.
 """
 
@@ -57,12 +57,12 @@ def _craft_state(env):
     env.dof_pos[:] = T([[0.2] * 12, [0.0] * 12, DEFAULT_POSE, DEFAULT_POSE])
     env.dof_vel[:] = T([[float(j - 6) for j in range(12)], [10.0] * 12, [0.0] * 12, [-2.0] * 12])
     env.actions[:] = T([[0.1 * j for j in range(12)], [0.0] * 12, [0.5] * 12, [-1.5] * 12])
-    env._refresh_base_state()
+    env.refresh_base_state()
     env.compute_observations()
 
 
 def test_policy_observation_layout(env):
-    assert env.add_noise is False
+    assert env.observations.add_noise is False
     _craft_state(env)
     obs = env.obs_dict["policy"]
     assert obs.shape == (4, 48) and env.num_obs == 48
@@ -100,7 +100,7 @@ def test_observation_clipping(env):
     env.dof_vel[0, 1] = -3.0e3    # -150 -> -100
     env.dof_vel[0, 2] = 1999.0    # 99.95, inside the clip
     env.root_lin_vel_w[2] = T([80.0, -0.5, 0.0])  # identity orientation: (160, -1) -> (100, -1)
-    env._refresh_base_state()
+    env.refresh_base_state()
     env.compute_observations()
     for group in ("policy", "critic"):
         obs = env.obs_dict[group]
@@ -113,8 +113,8 @@ def test_observation_clipping(env):
 # 2. observation noise
 def test_noise_scale_vector(noisy_env):
     expected = T([0.2] * 3 + [0.05] * 3 + [0.05] * 3 + [0.0] * 3 + [0.01] * 12 + [0.075] * 12 + [0.0] * 12)
-    assert noisy_env.add_noise is True
-    assert torch.equal(noisy_env.noise_scale_vec, expected), noisy_env.noise_scale_vec
+    assert noisy_env.observations.add_noise is True
+    assert torch.equal(noisy_env.observations.noise_scale_vec, expected), noisy_env.observations.noise_scale_vec
 
 
 def test_noise_is_uniform_within_bounds(noisy_env):
@@ -147,7 +147,7 @@ def test_noise_is_uniform_within_bounds(noisy_env):
 def test_resample_only_masked_envs(env):
     env.commands[:] = 9.0
     torch.manual_seed(2)
-    env._resample_commands(T([1, 0, 1, 0]).bool())
+    env.velocity_commands.resample(T([1, 0, 1, 0]).bool())
     assert torch.all(env.commands[[1, 3]] == 9.0)
     new = env.commands[[0, 2]]
     assert torch.all(new != 9.0)
@@ -160,7 +160,7 @@ def test_resampled_command_distribution(env):
     everyone = torch.ones(4, dtype=torch.bool)
     samples = []
     for _ in range(2500):
-        env._resample_commands(everyone)
+        env.velocity_commands.resample(everyone)
         samples.append(env.commands.clone())
     c = torch.cat(samples)  # (10000, 4)
     x, y, yaw, heading = c.unbind(1)
@@ -200,7 +200,7 @@ def test_heading_off_leaves_yaw_command(env):
     assert env.cfg.commands.heading_command is False
     env.commands[:] = T([[0.0, 0.0, 0.7, 2.0]] * 4)
     env.episode_length_buf[:] = 1
-    env._post_physics_step_callback()
+    env.update_commands()
     close(env.commands, [[0.0, 0.0, 0.7, 2.0]] * 4)
 
 
@@ -210,8 +210,8 @@ def test_heading_command(heading_env):
     env.root_quat[:] = T([yaw_quat(0.0), yaw_quat(0.0), yaw_quat(-3.0), yaw_quat(1.0)])
     env.commands[:] = T([[0.1, 0.2, 9.0, 0.5], [0.1, 0.2, 9.0, 3.1], [0.1, 0.2, 9.0, 3.0], [0.1, 0.2, 9.0, -0.5]])
     env.episode_length_buf[:] = 1  # not a resampling step
-    env._refresh_base_state()
-    env._post_physics_step_callback()
+    env.refresh_base_state()
+    env.update_commands()
     # 0.5 * (0.5 - 0) = 0.25; 0.5 * 3.1 = 1.55 -> clipped to 1.5;
     # 3.0 - (-3.0) = 6.0 -> wrapped 6.0 - 2 pi = -0.28319 -> -0.14159; 0.5 * (-0.5 - 1.0) = -0.75.
     close(env.commands[:, 2], [0.25, 1.5, -0.141593, -0.75])
@@ -223,13 +223,13 @@ def test_heading_command(heading_env):
 def test_unstable_world(env):
     env.episode_length_buf[:] = torch.tensor([5, 1000, 5, 1000])  # 1000 = max_episode_length
     env.sim.qvel[1, 0] = float("nan")
-    env._refresh_base_state()
+    env.refresh_base_state()
     env.check_termination()
     assert env.unstable.tolist() == [False, True, False, False]
     assert env.reset_buf.bool().tolist() == [False, True, False, True]
     assert env.time_out_buf.tolist() == [False, False, False, True]  # an unstable world is no time-out
 
-    assert torch.isnan(env._reward_tracking_lin_vel()[1])  # the NaN reaches the reward terms ...
+    assert torch.isnan(env.reward_term("tracking_lin_vel")[1])  # the NaN reaches the reward terms ...
     env.compute_reward()
     assert torch.isfinite(env.rew_buf).all() and env.rew_buf[1] == 0.0  # ... but not the reward
     for name in REWARD_TERMS:
@@ -314,7 +314,7 @@ def test_episode_log(env):
 def test_non_finite_reward_is_reported_at_the_check_interval(make_anymal):
     env = make_anymal(4, sim__overflow_check_interval=2)
     env.reset()
-    env.reward_functions[0] = lambda: torch.full((4,), float("nan"))
+    env.rewards.functions[0] = lambda: torch.full((4,), float("nan"))
     env.step(torch.zeros(4, 12))  # step 1: recorded on the device, not yet read
     with pytest.raises(ValueError, match="non-finite rewards or observations"):
         env.step(torch.zeros(4, 12))
@@ -325,7 +325,7 @@ def test_reset_observes_the_reset_state_not_the_one_before(env):
     before it (here 3 m/s sideways) must not leak into the first observation."""
     env.root_lin_vel_w[:] = T([[0.0, 3.0, 0.0]] * 4)
     env.root_ang_vel_b[:] = T([[0.0, 0.0, 5.0]] * 4)
-    env._refresh_base_state()
+    env.refresh_base_state()
     obs, _ = env.reset()
     base_lin_vel = quat_rotate_inverse(env.root_quat, env.root_lin_vel_w)
     close(obs["policy"][:, 0:3], (base_lin_vel * env.cfg.normalization.obs_scales.lin_vel).tolist())

@@ -1,7 +1,7 @@
 """legged_gym's reward terms on crafted states, against values computed by hand.
 
 The state is written straight into the shared env's buffers (or the simulator views behind them) and
-each ``_reward_<name>`` is called directly; no physics step runs, so the crafted values stay put.
+each term is evaluated directly (``env.reward_term(name)``); no physics step runs, so the crafted values stay put.
 """
 
 from __future__ import annotations
@@ -48,23 +48,23 @@ def test_env_layout(env):
 
 def test_lin_vel_z(env):
     env.base_lin_vel[:] = T([[0, 0, 0.5], [0, 0, -2], [1, 1, 0], [3, -3, 0.1]])
-    close(env._reward_lin_vel_z(), [0.25, 4.0, 0.0, 0.01])
+    close(env.reward_term("lin_vel_z"), [0.25, 4.0, 0.0, 0.01])
 
 
 def test_ang_vel_xy(env):
     env.base_ang_vel[:] = T([[1, 2, 3], [0, -0.5, 9], [0, 0, 5], [-0.3, 0.4, 0]])
-    close(env._reward_ang_vel_xy(), [5.0, 0.25, 0.0, 0.25])
+    close(env.reward_term("ang_vel_xy"), [5.0, 0.25, 0.0, 0.25])
 
 
 def test_orientation(env):
     env.projected_gravity[:] = T([[0, 0, -1], [0.6, 0, -0.8], [0.3, 0.4, -0.866], [0, -1, 0]])
-    close(env._reward_orientation(), [0.0, 0.36, 0.25, 1.0])
+    close(env.reward_term("orientation"), [0.0, 0.36, 0.25, 1.0])
 
 
 def test_base_height(env):
     assert env.cfg.rewards.base_height_target == 0.5
     env.root_pos[:, 2] = T([0.5, 0.3, 0.8, 0.0])
-    close(env._reward_base_height(), [0.0, 0.04, 0.09, 0.25])
+    close(env.reward_term("base_height"), [0.0, 0.04, 0.09, 0.25])
 
 
 def test_torques(env):
@@ -72,7 +72,7 @@ def test_torques(env):
     env.torques[0] = 2.0
     env.torques[1, 4] = 10.0
     env.torques[3] = torch.arange(1, 13, dtype=torch.float32)  # 1^2 + ... + 12^2 = 650
-    close(env._reward_torques(), [48.0, 100.0, 0.0, 650.0])
+    close(env.reward_term("torques"), [48.0, 100.0, 0.0, 650.0])
 
 
 def test_dof_vel(env):
@@ -81,7 +81,7 @@ def test_dof_vel(env):
     env.dof_vel[1, 0] = 3.0
     env.dof_vel[1, 11] = 4.0
     env.dof_vel[2] = 0.5
-    close(env._reward_dof_vel(), [12.0, 25.0, 3.0, 0.0])
+    close(env.reward_term("dof_vel"), [12.0, 25.0, 3.0, 0.0])
     assert float(env.sim.qvel[1, 6]) == 3.0  # dof_vel is a view of the simulator's qvel
 
 
@@ -94,7 +94,7 @@ def test_dof_acc(env):
     env.dof_vel[2] = 5.0
     env.last_dof_vel[2] = 5.0
     env.last_dof_vel[3, 3] = -0.2  # (0.2 / 0.02)^2 = 100
-    close(env._reward_dof_acc(), [25.0, 12.0, 0.0, 100.0], atol=1e-3)
+    close(env.reward_term("dof_acc"), [25.0, 12.0, 0.0, 100.0], atol=1e-3)
 
 
 def test_action_rate(env):
@@ -105,7 +105,7 @@ def test_action_rate(env):
     env.actions[2] = 0.7
     env.last_actions[2] = 0.7
     env.last_actions[3, 5] = -3.0
-    close(env._reward_action_rate(), [1.0, 3.0, 0.0, 9.0])
+    close(env.reward_term("action_rate"), [1.0, 3.0, 0.0, 9.0])
 
 
 def test_collision(env):
@@ -118,13 +118,13 @@ def test_collision(env):
             set_contact(env, 2, f"{leg}_{part}", [0.12, 0.16, 0])  # norm 0.2
     set_contact(env, 3, "RH_SHANK", [0, -0.2, 0])
     set_contact(env, 3, "LH_THIGH", [0, 0, 0.2])
-    close(env._reward_collision(), [1.0, 0.0, 8.0, 2.0])
+    close(env.reward_term("collision"), [1.0, 0.0, 8.0, 2.0])
 
 
 def test_termination(env):
     env.reset_buf[:] = torch.tensor([1, 1, 0, 0])
     env.time_out_buf[:] = torch.tensor([False, True, False, True])
-    close(env._reward_termination(), [1.0, 0.0, 0.0, 0.0])
+    close(env.reward_term("termination"), [1.0, 0.0, 0.0, 0.0])
 
 
 def test_dof_pos_limits(env):
@@ -134,7 +134,7 @@ def test_dof_pos_limits(env):
     env.dof_pos[2, 4] = 1.5  # exactly at the limit: 0
     env.dof_pos[3, 7] = -2.0  # HFE below -1.5 by 0.5
     env.dof_pos[3, 9] = -1.0  # HAA below -0.72 by 0.28
-    close(env._reward_dof_pos_limits(), [0.0, 0.3, 0.0, 0.78])
+    close(env.reward_term("dof_pos_limits"), [0.0, 0.3, 0.0, 0.78])
 
 
 def test_dof_vel_limits(env):
@@ -143,7 +143,7 @@ def test_dof_vel_limits(env):
     env.dof_vel[0, 1] = -25.0  # 5 over, clipped to 1
     env.dof_vel[1] = 19.0  # under the limit everywhere
     env.dof_vel[2] = -20.25  # 12 x 0.25
-    close(env._reward_dof_vel_limits(), [1.5, 0.0, 3.0, 0.0])
+    close(env.reward_term("dof_vel_limits"), [1.5, 0.0, 3.0, 0.0])
 
 
 def test_torque_limits(env):
@@ -152,20 +152,20 @@ def test_torque_limits(env):
     env.torques[0, 1] = -90.0
     env.torques[1] = 80.0  # at the limit: 0
     env.torques[2, 11] = 100.0
-    close(env._reward_torque_limits(), [15.0, 0.0, 20.0, 0.0])
+    close(env.reward_term("torque_limits"), [15.0, 0.0, 20.0, 0.0])
 
 
 def test_tracking_lin_vel(env):
     assert env.cfg.rewards.tracking_sigma == 0.25
     env.commands[:] = T([[1, 0, 0, 0], [0, 0, 0, 0], [0.3, -0.2, 0, 0], [1, 1, 0, 0]])
     env.base_lin_vel[:] = T([[0.5, 0, 0], [0, 0.5, 7], [0.3, -0.2, -1], [0, 0, 0]])
-    close(env._reward_tracking_lin_vel(), [math.exp(-1.0), math.exp(-1.0), 1.0, math.exp(-8.0)])
+    close(env.reward_term("tracking_lin_vel"), [math.exp(-1.0), math.exp(-1.0), 1.0, math.exp(-8.0)])
 
 
 def test_tracking_ang_vel(env):
     env.commands[:] = T([[0, 0, 1, 0], [5, 5, 0, 0], [0, 0, -1, 0], [0, 0, 0.5, 0]])
     env.base_ang_vel[:] = T([[0, 0, 0.5], [3, 3, 0], [0, 0, 0], [0.9, 0.9, 0.5]])
-    close(env._reward_tracking_ang_vel(), [math.exp(-1.0), 1.0, math.exp(-4.0), 1.0])
+    close(env.reward_term("tracking_ang_vel"), [math.exp(-1.0), 1.0, math.exp(-4.0), 1.0])
 
 
 def test_feet_air_time(env):
@@ -182,12 +182,12 @@ def test_feet_air_time(env):
     # world 0: LF (0.6 + 0.02 - 0.5) + RF (0.3 + 0.02 - 0.5) = 0.12 - 0.18; LH had no air time.
     # world 1: same contacts, but the command norm 0.0707 is a standing command: nothing.
     # world 3: LF counts as in contact through last_contacts: 0.7 + 0.02 - 0.5.
-    close(env._reward_feet_air_time(), [-0.06, 0.0, 0.0, 0.22])
+    close(env.reward_term("feet_air_time"), [-0.06, 0.0, 0.0, 0.22])
     close(env.feet_air_time, [[0, 0, 0, 0.62], [0, 0, 0, 0.62], [0.62] * 4, [0, 0.02, 0.02, 0.02]])
     assert env.last_contacts.tolist() == [[True, True, True, False]] * 2 + [[False] * 4] * 2
 
     # Next step, same contacts: feet that stay down pay nothing again; airborne feet keep counting.
-    close(env._reward_feet_air_time(), [0.0, 0.0, 0.0, 0.0])
+    close(env.reward_term("feet_air_time"), [0.0, 0.0, 0.0, 0.0])
     close(env.feet_air_time, [[0, 0, 0, 0.64], [0, 0, 0, 0.64], [0.64] * 4, [0.02, 0.04, 0.04, 0.04]])
 
     # RH touches down in worlds 0 and 1, every foot in world 2: paid once, at first contact.
@@ -195,8 +195,8 @@ def test_feet_air_time(env):
         set_contact(env, world, "RH_FOOT", [0, 0, 50.0])
     for foot in feet[:3]:
         set_contact(env, 2, foot, [0, 0, 50.0])
-    close(env._reward_feet_air_time(), [0.16, 0.0, 4 * 0.16, 0.0])
-    close(env._reward_feet_air_time(), [0.0, 0.0, 0.0, 0.0])
+    close(env.reward_term("feet_air_time"), [0.16, 0.0, 4 * 0.16, 0.0])
+    close(env.reward_term("feet_air_time"), [0.0, 0.0, 0.0, 0.0])
 
 
 def test_feet_air_time_ignores_weak_contact(env):
@@ -206,7 +206,7 @@ def test_feet_air_time_ignores_weak_contact(env):
     set_contact(env, 0, "LF_FOOT", [0, 0, 1.0])  # not above the 1 N threshold
     set_contact(env, 1, "LF_FOOT", [50.0, 0, 0])  # horizontal only: z decides
     set_contact(env, 2, "LF_FOOT", [0, 0, 1.5])
-    close(env._reward_feet_air_time(), [0.0, 0.0, 0.12, 0.0])
+    close(env.reward_term("feet_air_time"), [0.0, 0.0, 0.12, 0.0])
 
 
 def test_stumble(env):
@@ -216,7 +216,7 @@ def test_stumble(env):
     set_contact(env, 2, "LF_SHANK", [100.0, 0, 0])  # not a foot
     set_contact(env, 3, "RH_FOOT", [0.1, 0, 0])
     set_contact(env, 3, "LF_FOOT", [0.0, 1.0, -0.1])  # |z| is used
-    close(env._reward_stumble(), [1.0, 0.0, 0.0, 1.0])
+    close(env.reward_term("stumble"), [1.0, 0.0, 0.0, 1.0])
 
 
 def test_stand_still(env):
@@ -227,7 +227,7 @@ def test_stand_still(env):
     env.dof_pos[2] += T(offsets)
     env.dof_pos[3, 11] = 0.0  # 0.8 away from the default
     env.commands[:] = T([[0, 0, 1, 0], [0.5, 0, 0, 0], [0.05, 0.05, 0, 0], [0, 0, 0, 0]])
-    close(env._reward_stand_still(), [0.3, 0.0, 0.3, 0.8])
+    close(env.reward_term("stand_still"), [0.3, 0.0, 0.3, 0.8])
 
 
 def test_feet_contact_forces(env):
@@ -238,7 +238,7 @@ def test_feet_contact_forces(env):
     set_contact(env, 2, "base", [0, 0, 1000.0])  # not a foot
     for foot in ("LF_FOOT", "RF_FOOT", "LH_FOOT", "RH_FOOT"):
         set_contact(env, 3, foot, [0, 0, 360.0])
-    close(env._reward_feet_contact_forces(), [50.0, 150.0, 0.0, 40.0], atol=1e-3)
+    close(env.reward_term("feet_contact_forces"), [50.0, 150.0, 0.0, 40.0], atol=1e-3)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -307,7 +307,7 @@ def test_compute_reward_without_clipping(env, monkeypatch):
 def test_termination_is_added_after_clipping(env, monkeypatch):
     # anymal_flat has termination = -0.0 (inactive); give it a scale of -1 (x dt = -0.02).
     monkeypatch.setitem(env.reward_scales, "termination", -0.02)
-    termination_sums = env.episode_sum_matrix[:, -1]  # termination's column exists even at scale 0
+    termination_sums = env.rewards.episode_matrix[:, -1]  # termination's column exists even at scale 0
     termination_sums.zero_()
     _neutral_state(env)
     env.base_lin_vel[2:4] = T([1, 0, 1])  # worlds 2 and 3: sum -0.01 before clipping

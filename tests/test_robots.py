@@ -132,10 +132,10 @@ def test_cassie_no_fly_pays_only_single_support(envs):
     env.contact_forces[0, left, 2] = 50.0  # world 0: left foot only
     env.contact_forces[1, left, 2] = 50.0  # world 1: both feet
     env.contact_forces[1, right, 2] = 50.0
-    assert env._reward_no_fly().tolist() == [1.0, 0.0]
+    assert env.reward_term("no_fly").tolist() == [1.0, 0.0]
     env.contact_forces[1, left, 2] = 0.05  # a touch below legged_gym's 0.1 N is no contact: right foot only
     env.contact_forces[0, left, 2] = 0.0  # no foot on the ground
-    assert env._reward_no_fly().tolist() == [0.0, 1.0]
+    assert env.reward_term("no_fly").tolist() == [0.0, 1.0]
 
 
 def test_cassie_falling_on_its_pelvis_ends_the_episode_with_the_termination_penalty():

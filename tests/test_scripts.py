@@ -340,14 +340,14 @@ def test_benchmark_times_the_physics_from_states_the_env_steps_went_through_and_
     seconds, states = timed_sampling_states(env_step, 6, env.device, simulator_state(env), 3)
     assert seconds > 0.0 and len(stepped) == 6 and len(states) == 3
     sampled = [stepped[1], stepped[3], stepped[5]]  # after every second step
-    starts, ends, simulate = [], [], env._simulate
+    starts, ends, simulate = [], [], env.simulate
 
     def recorded_simulate():
         starts.append({name: t.clone() for name, t in fields.items()})
         simulate()
         ends.append({name: t.clone() for name, t in fields.items()})
 
-    env._simulate = recorded_simulate
+    env.simulate = recorded_simulate
     assert env_physics(env, 3, states) > 0.0
     assert len(starts) == 2 + 3  # warm-up, capture (eager on the CPU), then the timed calls
     order = [0, 1, 0, 1, 2]  # the timed calls start from the first state again

@@ -195,7 +195,7 @@ def test_time_out_vs_base_contact(clean_anymal):
     env.check_termination()
     assert env.time_out_buf.tolist() == [True, False, False, False]
     assert env.reset_buf.tolist() == [1, 1, 0, 0]
-    assert env._reward_termination().tolist() == [0.0, 1.0, 0.0, 0.0]
+    assert env.reward_term("termination").tolist() == [0.0, 1.0, 0.0, 0.0]
 
     # Weak base contact (norm 1 N, not above it) does not terminate; contact on a foot neither.
     env.episode_length_buf[:] = 0
@@ -212,7 +212,7 @@ def test_time_out_at_max_episode_length(clean_anymal):
     env.check_termination()
     assert bool(env.time_out_buf[0])
     assert int(env.reset_buf[0]) == 1
-    assert float(env._reward_termination()[0]) == 0.0
+    assert float(env.reward_term("termination")[0]) == 0.0
 
 
 def test_time_out_reads_the_episode_length_buffer_that_replaced_the_first(make_anymal):
@@ -427,6 +427,6 @@ def test_the_step_outside_the_physics_is_counted_op_by_op_with_its_warp_kernels(
     ops, phases, launches = load_benchmark("count_torch_ops").count("anymal_flat", steps=2)
     assert launches["_base_frame_kernel"] == 2 and launches["_termination_kernel"] == 1
     assert launches["actuator: _joint_torque_kernel"] == 4  # decimation 4
-    assert phases["_refresh_base_state"] == 0 and phases["check_termination"] <= 1  # (zeroing the deepest contact)
+    assert phases["refresh_base_state"] == 0 and phases["check_termination"] <= 1  # (zeroing the deepest contact)
     assert phases["compute_reward"] > 20 and phases["reset_idx"] > 10
     assert sum(ops.values()) == sum(phases.values())

@@ -10,8 +10,8 @@ from conftest import make_deterministic
 
 from legged_lab.configs.anymal_c import AnymalCFlatCfg, AnymalCFlatCfgPPO
 from legged_lab.envs.base.legged_robot import LeggedRobot
-from legged_lab.envs.base.terms import Buffer, observation, reward
 from legged_lab.runs.runner import make_runner
+from legged_lab.terms.declare import Buffer, observation, reward
 from legged_lab.utils.config import ConfigError
 
 DT = 0.02
@@ -75,8 +75,9 @@ def test_observation_term_is_scaled_and_noised_as_declared(env):
     env.root_pos[:, 2] = torch.tensor([0.5, 0.6, 0.0, -1.0])
     env.compute_observations()
     torch.testing.assert_close(env.obs_dict["critic"][:, 48], torch.tensor([1.5, 1.8, 0.0, -3.0]))
-    assert float(env.noise_scale_vec[48]) == pytest.approx(0.06)
-    torch.testing.assert_close(env.noise_scale_vec[:48], torch.tensor(  # the base terms' noise is unchanged
+    assert float(env.observations.noise_scale_vec[48]) == pytest.approx(0.06)
+    base_noise = env.observations.noise_scale_vec[:48]  # the base terms' noise is unchanged
+    torch.testing.assert_close(base_noise, torch.tensor(
         [0.2] * 3 + [0.05] * 3 + [0.05] * 3 + [0.0] * 3 + [0.01] * 12 + [0.075] * 12 + [0.0] * 12))
     diffs = []
     for _ in range(200):
@@ -93,7 +94,7 @@ def test_reward_term_keeps_its_buffer_and_reads_its_parameter(env):
     assert env.reward_scales["slow_time"] == pytest.approx(0.5 * DT)
     assert env.reward_scales["base_above_half_metre"] == pytest.approx(0.25 * DT)
     env.root_lin_vel_w[:] = torch.tensor([[0.1, 0.0, 0.0], [0.0, 0.2, 0.0], [0.5, 0.0, 0.0], [0.0, 0.0, 0.0]])
-    env._refresh_base_state()
+    env.refresh_base_state()
     env.compute_reward()
     env.compute_reward()
     torch.testing.assert_close(env.slow_time, torch.tensor([2 * DT, 2 * DT, 0.0, 2 * DT]))

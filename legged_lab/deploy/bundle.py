@@ -5,7 +5,8 @@ A bundle is a folder of three files:
   deterministic output, a dynamic batch dimension, weights inside the file, the contract in its metadata;
 - ``policy.json``: the contract: joints in action order with default positions, gains and limits, the control
   law (type, action scale and clipping, control and physics rates), the observation terms in order with their
-  sizes, scales, slices and meaning, the clipping, the command ranges;
+  sizes, scales, slices, meaning and the reference (``module:qualname``, and the module's file) by which plain
+  MuJoCo imports each term's plain-MuJoCo definition, the clipping, the command ranges;
 - ``robot.xml``: the task's scene as MJCF with the ``home`` keyframe (``deploy.scene``), the torque motors that
   the contract's PD law drives.
 
@@ -27,8 +28,8 @@ import numpy as np
 import torch
 
 from legged_lab.deploy.layout import observation_layout
-from legged_lab.deploy.observations import TERMS
 from legged_lab.deploy.scene import KEYFRAME, write_scene
+from legged_lab.terms.declare import plain_mujoco_missing, reference, source_file
 from legged_lab.utils.errors import UserError
 
 FORMAT = "legged_lab.policy_bundle/1"
@@ -46,6 +47,10 @@ class BundleError(UserError, ValueError):
     """A bundle folder is missing, incomplete or of another format."""
 
 
+class ExportError(UserError, ValueError):
+    """The env's policy cannot be exported: an observation term has no plain-MuJoCo definition."""
+
+
 def _numbers(values) -> list:
     """A JSON list of the env's float32 values, each written in its shortest form that reads back as the same
     float32 (0.4, not 0.4000000059604645); non-finite values (an unlimited joint) become null."""
@@ -53,16 +58,19 @@ def _numbers(values) -> list:
 
 
 def build_contract(env, task: str, checkpoint: Path | None = None) -> dict:
-    """The contract of ``env``'s policy (see the module docstring)."""
+    """The contract of ``env``'s policy (see the module docstring); ExportError when a policy observation term
+    has no plain-MuJoCo definition."""
     cfg = env.cfg
     f = lambda t: t.detach().cpu().numpy()  # noqa: E731
     layout = observation_layout(env, "policy")
     terms, start = [], 0
     for term in layout:
-        known = TERMS.get(term.name)
+        missing = plain_mujoco_missing(term.term)
+        if missing:
+            raise ExportError(missing)
         terms.append({"name": term.name, "size": term.size, "slice": [start, start + term.size],
-                      "scale": term.scale_for_json(),
-                      "description": known.description if known else "a term of the task's own (no description)"})
+                      "scale": term.scale_for_json(), "description": term.term.description or "(no description)",
+                      "term": reference(term.term), "file": source_file(term.term)})
         start += term.size
     observations = {"dim": start, "clip": float(cfg.normalization.clip_observations), "terms": terms}
     if any(t.name == "height_scan" for t in layout):

@@ -1,8 +1,7 @@
 """The policy's observation layout: which terms, in which order, how long, with which scale.
 
-The scales are the ones the terms declare (``@observation(scale=...)``, legged_lab.envs.base.terms), as the
-env applies them; the bundle's contract and the plain-MuJoCo observations are built from what
-``observation_layout`` returns.
+The terms and scales are the env's own (``env.observations``, legged_lab.terms.observations), as the env applies
+them; the bundle's contract and the plain-MuJoCo observations are built from what ``observation_layout`` returns.
 """
 
 from __future__ import annotations
@@ -11,15 +10,18 @@ import dataclasses
 
 import numpy as np
 
+from legged_lab.terms.declare import Term
+
 
 @dataclasses.dataclass
 class ObsTerm:
-    """One term of the policy's observation: ``scale * raw quantity`` (``observations.TERMS`` defines the raw
-    quantity of every known term), ``size`` values long."""
+    """One term of the policy's observation: ``scale * raw quantity`` (``term`` defines the raw quantity, on the
+    device and, where it declares one, in plain MuJoCo), ``size`` values long."""
 
     name: str
     size: int
     scale: np.ndarray  # (size,) float32, as the env applies it
+    term: Term
 
     def scale_for_json(self):
         """The scale as the contract writes it: one number when every element shares it, else a list (each in
@@ -30,10 +32,11 @@ class ObsTerm:
 
 def observation_layout(env, group: str = "policy") -> list[ObsTerm]:
     """The terms of the observation group ``group`` of ``env`` in order, with their sizes and scales."""
-    scales = env.observation_scales[group].detach().cpu().numpy()
+    obs = env.observations
+    scales = obs.scales[group].detach().cpu().numpy()
     layout, start = [], 0
-    for name in getattr(env.cfg.observations, group):
-        size = int(getattr(env, f"_obs_{name}")().shape[-1])
-        layout.append(ObsTerm(name, size, scales[start:start + size].copy()))
+    for name in obs.names[group]:
+        size = obs.widths[name]
+        layout.append(ObsTerm(name, size, scales[start:start + size].copy(), obs.terms[name]))
         start += size
     return layout

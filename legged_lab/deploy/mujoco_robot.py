@@ -1,11 +1,12 @@
-"""A bundle's policy in plain MuJoCo: one world on the CPU, the C engine, numpy, onnxruntime, no torch.
+"""A bundle's policy in plain MuJoCo: one world on the CPU, the C engine, numpy, onnxruntime (no torch work).
 
 ``MujocoRobot`` runs the contract's control loop on the bundle's MJCF: once per control step the policy's
 action is clipped and turned into joint targets; before each of the ``decimation`` physics steps the PD law
 (or the velocity / torque law) computes the torques from the joint state of that step, clipped to the limits,
-into the torque motors. Observations are the contract's terms (``observations.TERMS``) times their scales,
-clipped. ``Perturbation`` changes the world the policy meets: friction, added base mass, latency of the
-targets, pushes.
+into the torque motors. Observations are the contract's terms, each the plain-MuJoCo definition its declaration
+gives (imported by the reference the contract records, legged_lab.terms.declare.resolve) of the ``RobotState``
+(legged_lab.deploy.state), times its scale, clipped. ``Perturbation`` changes the world the policy meets:
+friction, added base mass, latency of the targets, pushes.
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ import numpy as np
 
 from legged_lab.deploy.bundle import Bundle, BundleError
 from legged_lab.deploy.ground import GroundHeight
-from legged_lab.deploy.observations import TERMS, RobotState, scan_points_world
+from legged_lab.deploy.state import RobotState, scan_points_world
+from legged_lab.terms.declare import plain_mujoco_missing, resolve
 from legged_lab.utils.errors import UserError
 
 
@@ -106,15 +108,20 @@ class MujocoRobot:
         self.floating_base = c["scene"]["floating_base"]
         self.root_body = self._id(mujoco.mjtObj.mjOBJ_BODY, c["scene"]["root_body"], "body")
         self.key_id = self._id(mujoco.mjtObj.mjOBJ_KEY, c["scene"]["keyframe"], "keyframe")
+        self.body_names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, i) for i in range(m.nbody)]
         obs = c["observations"]
         self.obs_clip = obs["clip"]
         self.terms = []
-        for term in obs["terms"]:
-            if term["name"] not in TERMS:
-                raise BundleError(f"observation term '{term['name']}' has no plain-MuJoCo definition "
-                                  f"(legged_lab.deploy.observations.TERMS knows: {', '.join(TERMS)})")
-            self.terms.append((TERMS[term["name"]], np.broadcast_to(np.asarray(term["scale"], dtype=np.float64),
-                                                                    (term["size"],))))
+        for entry in obs["terms"]:
+            try:
+                term = resolve(entry["term"], entry.get("file"))
+            except LookupError as exc:
+                raise BundleError(f"{exc}: run with the module importable (PYTHONPATH, --config_file)") from None
+            missing = plain_mujoco_missing(term)
+            if missing:
+                raise BundleError(missing)
+            self.terms.append((term.plain, np.broadcast_to(np.asarray(entry["scale"], dtype=np.float64),
+                                                           (entry["size"],))))
         self.scan_points = np.asarray(obs["height_scan_points"]) if "height_scan_points" in obs else None
         self.ground = GroundHeight(m, c["scene"]["ground_geom"])
         self.fall_bodies = [self._id(mujoco.mjtObj.mjOBJ_BODY, name, "body")
@@ -161,7 +168,8 @@ class MujocoRobot:
         mujoco.mj_rnePostConstraint(m, d)
 
     def state(self, command=(0.0, 0.0, 0.0)) -> RobotState:
-        d = self.data
+        """What the observation terms read now (legged_lab.deploy.state.RobotState), with ``command``."""
+        m, d = self.model, self.data
         if self.floating_base:
             pos, quat = d.qpos[0:3].copy(), d.qpos[3:7].copy()
             lin, ang = d.qvel[0:3].copy(), d.qvel[3:6].copy()
@@ -171,7 +179,14 @@ class MujocoRobot:
         s = RobotState(root_pos=pos, root_quat=quat, lin_vel_w=lin, ang_vel_b=ang, dof_pos=d.qpos[self.qpos_adr].copy(),
                        dof_vel=d.qvel[self.dof_adr].copy(), default_dof_pos=self.default_pos,
                        last_actions=self.last_actions, command=np.asarray(command, dtype=np.float64),
-                       friction=self.friction, added_mass=self.perturbation.added_mass)
+                       friction=self.friction, added_mass=self.perturbation.added_mass,
+                       episode_time=self.control_steps * self.dt, body_names=self.body_names,
+                       body_pos_w=d.xpos.copy(), body_quat_w=d.xquat.copy())
+        velocity = np.zeros(6)
+        s.body_lin_vel_w, s.body_ang_vel_w = np.zeros((m.nbody, 3)), np.zeros((m.nbody, 3))
+        for body in range(m.nbody):  # at the body frame's origin, world frame: (angular, linear)
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_XBODY, body, velocity, 0)
+            s.body_ang_vel_w[body], s.body_lin_vel_w[body] = velocity[:3], velocity[3:]
         if self.scan_points is not None:
             s.ground_heights = self.ground.heights(scan_points_world(s, self.scan_points))
         return s
@@ -179,7 +194,7 @@ class MujocoRobot:
     def observation(self, command=(0.0, 0.0, 0.0)) -> np.ndarray:
         """The policy's input now: the contract's terms, scaled, concatenated, clipped (float32)."""
         s = self.state(command)
-        obs = np.concatenate([term.raw(s) * scale for term, scale in self.terms])
+        obs = np.concatenate([np.asarray(plain(s), dtype=np.float64).ravel() * scale for plain, scale in self.terms])
         return np.clip(obs, -self.obs_clip, self.obs_clip).astype(np.float32)
 
     def _targets(self, actions: np.ndarray) -> np.ndarray:

@@ -26,6 +26,10 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import importlib
+import importlib.util
+import os
+import sys
 import types
 from collections.abc import Callable
 
@@ -216,3 +220,53 @@ def column_values(table, entry: str | tuple[str, ...] | None, width: int, term: 
         raise ConfigError(f"observation term '{term}' reads {field}.{missing[0]}, which the config does not have: "
                           f"add {missing[0]} to {field}")
     return [float(getattr(table, n)) for n in names]
+
+
+# ---------------------------------------------------------------------------------------------
+# finding a term again: the deploy bundle names each observation term by reference
+def reference(term: Term) -> str:
+    """``module:qualname`` of ``term``, by which ``resolve`` imports it again."""
+    return f"{term.__module__}:{term.__qualname__}"
+
+
+def source_file(term: Term) -> str | None:
+    """The file of the module defining ``term`` (a ``--config_file`` module is imported under a made-up name)."""
+    return getattr(sys.modules.get(term.__module__), "__file__", None)
+
+
+def resolve(ref: str, file: str | None = None) -> Term:
+    """The term ``reference`` named: its module imported (or, failing that, loaded from ``file``), then its
+    qualname looked up. LookupError (one line) when neither finds it."""
+    module_name, _, qualname = ref.partition(":")
+    module = sys.modules.get(module_name)
+    if module is None:
+        try:
+            module = importlib.import_module(module_name)
+        except ImportError:
+            if not file or not os.path.isfile(file):
+                raise LookupError(f"observation term {ref}: module {module_name!r} cannot be imported"
+                                  + (f" and {file} does not exist" if file else "")) from None
+            spec = importlib.util.spec_from_file_location(module_name, file)
+            module = importlib.util.module_from_spec(spec)
+            sys.modules[module_name] = module
+            spec.loader.exec_module(module)
+    found = module
+    for part in qualname.split("."):
+        found = getattr(found, part, None)
+    if not isinstance(found, Term):
+        raise LookupError(f"observation term {ref}: {module_name} has no term {qualname!r}")
+    return found
+
+
+def plain_mujoco_missing(term: Term) -> str | None:
+    """Why ``term`` cannot run in plain MuJoCo (one line naming the term and what to add), or None when it can."""
+    label = f"observation term '{term.name}' ({reference(term)})"
+    if "<locals>" in term.__qualname__:
+        return f"{label} is defined inside a function: define it at module level so plain MuJoCo can import it"
+    if term.plain is not None:
+        return None
+    if term.no_plain_mujoco:
+        return f"{label} has no plain-MuJoCo definition ({term.no_plain_mujoco}): leave it out of observations.policy"
+    decorated = term.fn.__name__ if term.fn.__name__.startswith(OBS_PREFIX) else term.name
+    return (f"{label} has no plain-MuJoCo definition: add one with @{decorated}.plain_mujoco on a function of the "
+            f"RobotState (legged_lab.deploy.state), after declaring the term with @observation")

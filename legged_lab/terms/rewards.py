@@ -159,8 +159,7 @@ class Rewards:
                                   f"{cfg.asset.foot_name!r} (no feet): name the foot bodies, or set the scale to 0")
         self.names = [k for k in self.scales if k != "termination"]
         self.functions = [functools.partial(evaluate, terms[k], env) for k in self.names]
-        self.termination = functools.partial(evaluate, terms["termination"], env) if "termination" in self.scales \
-            else None
+        self.termination = functools.partial(evaluate, terms["termination"], env) if "termination" in terms else None
         names = self.names + ["termination"]
         dev, shape = env.device, (env.num_envs, len(names))
         self._scale_vec = torch.tensor([self.scales[k] for k in self.names], device=dev)
@@ -189,7 +188,7 @@ class Rewards:
             env.rew_buf.zero_()
         if env.cfg.rewards.only_positive_rewards:
             env.rew_buf.clamp_(min=0.0)
-        if self.termination is not None:
+        if "termination" in self.scales:
             rew = self.termination() * self.scales["termination"]
             env.rew_buf += rew
             self.step_matrix[:, n_terms] = rew
