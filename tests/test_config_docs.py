@@ -97,10 +97,10 @@ def test_page_lists_every_task_and_the_added_fields():
 def test_comments_are_read_from_the_source():
     assert field_comment(LeggedRobotCfg.sim, "dt") == "s, physics time step"
     # a comment line above the field, and a field inherited from the base
-    assert "_obs_<name> methods" in field_comment(LeggedRobotCfg.observations, "policy")
+    assert "legged_lab.terms.observations" in field_comment(LeggedRobotCfg.observations, "policy")
     env_cfg, _ = task_registry.get_cfgs("anymal_rough")
     assert field_comment(type(env_cfg.control), "decimation").startswith("legged_gym's ANYmal value")
-    assert config_docs.section_comment(LeggedRobotCfg.rewards.scales).startswith("weight of each _reward_<name>")
+    assert config_docs.section_comment(LeggedRobotCfg.rewards.scales).startswith("weight of each reward term")
 
 
 def test_values_are_formatted_stably():
@@ -186,7 +186,7 @@ def unread_fields(cfgs: list[tuple[object, object]]) -> list[str]:
     unread = set()
     for env_cfg, train_cfg in cfgs:
         for path, _section, _value, name in leaves(env_cfg):
-            # reward scales are checked by name against the _reward_<name> methods when an env is built
+            # reward scales are checked by name against the env's reward terms when it is built
             if not path.startswith("rewards.scales.") and not _read_in_code(name, corpus):
                 unread.add(f"env {path}")
         rsl_rl = train_cfg.to_dict()

@@ -182,7 +182,7 @@ def test_resampled_command_distribution(env):
 
 
 def test_resampling_interval_in_step(env):
-    assert env.resampling_interval == 200  # 4 s / (4 x 0.005 s)
+    assert env.velocity_commands.resampling_interval == 200  # 4 s / (4 x 0.005 s)
     sentinel = T([[0.3, -0.4, 0.5, 0.6]] * 4)
     env.commands[:] = sentinel
     env.episode_length_buf[:] = torch.tensor([199, 399, 0, 150])

@@ -20,6 +20,7 @@ the reset pose through ``reset_root_states`` / ``reset_dofs``.
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numpy as np
@@ -28,6 +29,7 @@ from tensordict import TensorDict
 
 from legged_lab.actuators import CONTROL_TYPES, JointDrive, make_actuator
 from legged_lab.algorithms.rsl_rl_compat import VecEnv
+from legged_lab.envs.base.domain_rand import randomize_model
 from legged_lab.envs.base.legged_robot_config import ENV_RULES, LeggedRobotCfg
 from legged_lab.envs.base.state_kernels import BaseFrame
 from legged_lab.envs.base.task_report import VelocityTrackingReport
@@ -110,8 +112,8 @@ class LeggedRobot(VecEnv):
     terms = (observations, rewards)
     report_class = VelocityTrackingReport  # what play, evaluation and sim2sim judge and show
     # The build after the robot is loaded, in order: each step reads only what the steps before it made.
-    build_steps = ("joints", "bodies", "task", "simulator", "state", "terms", "randomization", "stages",
-                   "first_reset")
+    build_steps = ("_build_joints", "_build_bodies", "build_task", "_build_simulator", "_build_state", "_build_terms",
+                   "_build_randomization", "_build_stages", "_build_first_reset")
 
     def __init__(self, cfg: LeggedRobotCfg, device: str = "cpu") -> None:
         check_device(device)
@@ -136,7 +138,7 @@ class LeggedRobot(VecEnv):
         # masked, because the check would stall the GPU queue (and cannot be captured in a graph).
         self.skip_empty_resets = self.device.type == "cpu"
         for step in self.build_steps:
-            getattr(self, f"_build_{step}")()
+            getattr(self, step)()
 
     # ---------------------------------------------------------------------------------------------
     # build steps (build_steps)
@@ -172,9 +174,6 @@ class LeggedRobot(VecEnv):
         self.num_feet = len(self.feet_indices)
         self.penalised_contact_indices = indices(a.penalize_contacts_on, "asset.penalize_contacts_on")
         self.termination_contact_indices = indices(a.terminate_after_contacts_on, "asset.terminate_after_contacts_on")
-
-    def _build_task(self) -> None:
-        self.build_task()
 
     def build_task(self) -> None:
         """A subclass's own set-up: runs after the joints and bodies are known (``mj_model``, ``robot``,
@@ -263,21 +262,7 @@ class LeggedRobot(VecEnv):
 
     def _build_randomization(self) -> None:
         """Per-world friction and base mass (legged_gym's domain randomization), drawn once."""
-        dr, n, dev = self.cfg.domain_rand, self.num_envs, self.device
-        if dr.randomize_friction:
-            lo, hi = dr.friction_range
-            friction = torch.rand(n, 1, device=dev) * (hi - lo) + lo
-            if dr.friction_average_with_ground:
-                # PhysX (legged_gym) averages the robot's sampled friction with the ground's.
-                friction = 0.5 * (friction + self.cfg.terrain.static_friction)
-            self.friction_coeffs = friction
-            # MuJoCo combines two geoms' friction with max(): floor and robot get the same value.
-            self.sim.model_fields["geom_friction"][:, :, 0] = self.friction_coeffs
-        if dr.randomize_base_mass:
-            lo, hi = dr.added_mass_range
-            self.added_mass = torch.rand(n, 1, device=dev) * (hi - lo) + lo
-            mass = self.sim.model_fields["body_mass"]
-            mass[:, ROOT_BODY] = float(self.mj_model.body_mass[ROOT_BODY]) + self.added_mass[:, 0]
+        randomize_model(self)
 
     def _build_stages(self) -> None:
         """The step's and the reset's device work, each one CUDA graph on CUDA with sim.capture_env_step."""
@@ -293,12 +278,9 @@ class LeggedRobot(VecEnv):
 
     def _build_first_reset(self) -> None:
         """Every robot placed; the curriculum judges later resets, not this one. Its kernels load (or compile)."""
-        with STARTUP.phase("first reset"):
-            if self.curriculum is None:
-                self.reset()
-            else:
-                with self.curriculum.paused():
-                    self.reset()
+        paused = self.curriculum.paused() if self.curriculum is not None else contextlib.nullcontext()
+        with STARTUP.phase("first reset"), paused:
+            self.reset()
 
     # ---------------------------------------------------------------------------------------------
     # VecEnv interface

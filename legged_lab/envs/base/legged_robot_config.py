@@ -45,7 +45,7 @@ class LeggedRobotCfg(BaseConfig):
         episode_length_s = 20.0  # s; an episode ends (time-out, not a termination) after this long
 
     class observations:
-        # terms of the actor's observation: _obs_<name> methods, concatenated in this order, with noise (noise.*)
+        # terms of the actor's observation (legged_lab.terms.observations), concatenated in this order, with noise
         policy = ["base_lin_vel", "base_ang_vel", "projected_gravity", "commands", "dof_pos", "dof_vel", "actions"]
         # terms of the critic's observation, without noise; may add privileged ones ("friction", "added_mass")
         critic = ["base_lin_vel", "base_ang_vel", "projected_gravity", "commands", "dof_pos", "dof_vel", "actions"]
@@ -169,7 +169,7 @@ class LeggedRobotCfg(BaseConfig):
         max_push_vel_xy = 1.0  # m/s; a push sets the base's x and y velocity to U(-max, max)
 
     class rewards:
-        # weight of each _reward_<name> term per second (multiplied by the policy dt); 0 turns a term off
+        # weight of each reward term per second (legged_lab.terms.rewards; multiplied by the policy dt); 0: off
         class scales:
             termination = -0.0  # 1 on a termination that is not a time-out (added after only_positive_rewards)
             tracking_lin_vel = 1.0  # exp(-|xy velocity command - base xy velocity|^2 / tracking_sigma)
