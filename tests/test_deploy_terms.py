@@ -5,8 +5,11 @@ and body states. A term without a plain-MuJoCo definition stops the export with 
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
+import sys
+import types
 
 import numpy as np
 import pytest
@@ -20,7 +23,7 @@ from legged_lab.deploy.scene import write_scene
 from legged_lab.deploy.state import quat_rotate, quat_rotate_inverse
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.runs.runner import make_runner
-from legged_lab.terms.declare import observation
+from legged_lab.terms.declare import observation, reference, resolve, source_file
 from legged_lab.utils.math import quat_rotate_inverse as torch_quat_rotate_inverse
 
 PERIOD = 0.8  # s of the gait phase
@@ -145,3 +148,37 @@ def test_a_term_without_a_plain_mujoco_definition_stops_the_export_in_one_line(e
         build_contract(env, "anymal_flat")
     message = str(error.value)
     assert "\n" not in message and f"observation term '{term}'" in message and fix in message, message
+
+
+USER_FILE = '''
+import numpy as np
+from legged_lab.terms.declare import observation, reference, resolve, source_file
+
+@observation(description="base height (m)")
+def base_z(env):
+    return env.root_pos[:, 2:3]
+
+@base_z.plain_mujoco
+def _(state):
+    return state.root_pos[2:3]
+'''
+
+
+def test_a_term_of_a_config_file_is_found_again_by_its_file(tmp_path, monkeypatch):
+    """A --config_file module has a made-up name that another process cannot import: the recorded file loads it."""
+    path = tmp_path / "my_terms.py"
+    path.write_text(USER_FILE)
+    spec = importlib.util.spec_from_file_location("legged_lab_user_my_terms", path)
+    module = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, spec.name, module)
+    spec.loader.exec_module(module)
+    ref, file = reference(module.base_z), source_file(module.base_z)
+    assert (ref, file) == ("legged_lab_user_my_terms:base_z", str(path))
+    monkeypatch.delitem(sys.modules, spec.name)  # as in a fresh process
+    term = resolve(ref, file)
+    assert term is not module.base_z and term.name == "base_z"
+    state = types.SimpleNamespace(root_pos=np.array([0.0, 0.0, 0.6]))
+    assert term.plain(state).tolist() == [0.6]
+    monkeypatch.delitem(sys.modules, spec.name)
+    with pytest.raises(LookupError, match="cannot be imported and .*gone.py does not exist"):
+        resolve(ref, str(tmp_path / "gone.py"))
