@@ -11,7 +11,7 @@ from conftest import make_deterministic
 from legged_lab.configs.anymal_c import AnymalCFlatCfg, AnymalCFlatCfgPPO
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.runs.runner import make_runner
-from legged_lab.terms.declare import Buffer, observation, reward
+from legged_lab.terms.declare import Buffer, collect_terms, observation, reward
 from legged_lab.utils.config import ConfigError
 
 DT = 0.02
@@ -155,3 +155,37 @@ def test_a_buffer_may_not_replace_an_env_attribute():
     cfg.env.num_envs = 2
     with pytest.raises(TypeError, match="_reward_action_memory declares the buffer 'actions'"):
         Clobbering(cfg, device="cpu")
+
+
+def test_an_env_class_names_its_terms_and_methods_replace_them_keeping_their_declarations():
+    """``terms`` lists term modules and functions; an ``_obs_``/``_reward_`` method is a term, and one without a
+    decorator that replaces a declared term keeps its scale, noise, buffers and use of the feet."""
+
+    @observation(scale="base_z", noise="base_z")
+    def base_z(env):
+        return env.root_pos[:, 2:3]
+
+    class Named(LeggedRobot):
+        terms = LeggedRobot.terms + (base_z,)
+
+    class Overriding(PatientAnymal):
+        def _obs_base_z(self):
+            return self.root_pos[:, 2:3] * 0
+
+        def _reward_feet_air_time(self):
+            return self.feet_air_time.sum(dim=1)
+
+    named = collect_terms(Named)
+    assert named.observations["base_z"] is base_z and named.rewards["tracking_lin_vel"].params == ("tracking_sigma",)
+    assert "base_z" not in collect_terms(LeggedRobot).observations
+    terms = collect_terms(Overriding)
+    z, air = terms.observations["base_z"], terms.rewards["feet_air_time"]
+    assert (z.scale, z.noise, z.fn) == ("base_z", "base_z", Overriding._obs_base_z)
+    assert set(air.buffers) == {"feet_air_time", "last_contacts"} and air.feet
+    assert air.fn is Overriding._reward_feet_air_time
+    assert terms.rewards["slow_time"].params == ("slow_speed",)
+    with pytest.raises(TypeError, match="Broken.terms holds 3"):
+        class Broken(LeggedRobot):
+            terms = (3,)
+
+        collect_terms(Broken)

@@ -162,10 +162,11 @@ def collect_terms(cls: type) -> TermSet:
             if not attr.startswith(prefix) or not callable(method):
                 continue
             name = attr[len(prefix):]
+            declared = next((k.__dict__[attr] for k in cls.__mro__ if isinstance(k.__dict__.get(attr), Term)), None)
             if isinstance(method, Term):
                 table[method.name] = method
-            elif name in table:
-                table[name] = table[name].replaced_by(method)
+            elif declared is not None or name in table:  # an undecorated override keeps the declaration
+                table[name] = (declared or table[name]).replaced_by(method)
             else:
                 table[name] = Term(method, kind, name)
     return found
