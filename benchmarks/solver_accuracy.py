@@ -102,7 +102,7 @@ def place_on_the_terrain(env, generator: torch.Generator) -> None:
     xy = env.env_origins[:, :2] + (2 * torch.rand(n, 2, generator=generator, device=dev) - 1) * half
     around = torch.linspace(-0.5, 0.5, 5, device=dev)
     footprint = torch.stack(torch.meshgrid(around, around, indexing="ij"), dim=-1).reshape(-1, 2)
-    ground = env.height_lookup(xy[:, None, :] + footprint).amax(dim=1)
+    ground = env.height_scan.lookup(xy[:, None, :] + footprint).amax(dim=1)
     env.sim.qpos[:, 0:2] = xy
     env.sim.qpos[:, 2] = ground + env.init_root_pos[2]
     env.sim.forward()

@@ -389,7 +389,7 @@ def test_solver_accuracy_measures_the_distance_to_the_converged_step():
     module.place_on_the_terrain(env, torch.Generator().manual_seed(0))
     off_centre = (env.root_pos[:, :2] - env.env_origins[:, :2]).abs().amax(dim=1)
     assert (off_centre > env.cfg.terrain.platform_size / 2).float().mean() > 0.5  # most are off the platforms
-    clearance = env.root_pos[:, 2] - env.height_lookup(env.root_pos[:, :2])
+    clearance = env.root_pos[:, 2] - env.height_scan.lookup(env.root_pos[:, :2])
     assert clearance.min() >= env.init_root_pos[2] - 1e-5  # above the ground under them, not inside a step
 
 
