@@ -233,8 +233,7 @@ class LeggedRobot(VecEnv):
         self.step_metrics: dict[str, torch.Tensor] = {}
         self.friction_coeffs = torch.full((n, 1), self.cfg.terrain.static_friction, device=dev)
         self.added_mass = torch.zeros(n, 1, device=dev)
-        self.terminations = Terminations(self)
-        t = self.terminations
+        t = self.terminations = Terminations(self)
         self.reset_buf, self.time_out_buf, self.unstable, self.unstable_resets = (
             t.reset_buf, t.time_out_buf, t.unstable, t.unstable_resets)
         self.extras: dict = {"log": {}, "time_outs": self.time_out_buf}
