@@ -10,8 +10,8 @@ from conftest import make_deterministic
 
 from legged_lab.configs.anymal_c import AnymalCFlatCfg, AnymalCFlatCfgPPO
 from legged_lab.envs.base.legged_robot import LeggedRobot
-from legged_lab.envs.base.terms import Buffer, observation, reward
 from legged_lab.runs.runner import make_runner
+from legged_lab.terms.declare import Buffer, collect_terms, observation, reward
 from legged_lab.utils.config import ConfigError
 
 DT = 0.02
@@ -75,8 +75,9 @@ def test_observation_term_is_scaled_and_noised_as_declared(env):
     env.root_pos[:, 2] = torch.tensor([0.5, 0.6, 0.0, -1.0])
     env.compute_observations()
     torch.testing.assert_close(env.obs_dict["critic"][:, 48], torch.tensor([1.5, 1.8, 0.0, -3.0]))
-    assert float(env.noise_scale_vec[48]) == pytest.approx(0.06)
-    torch.testing.assert_close(env.noise_scale_vec[:48], torch.tensor(  # the base terms' noise is unchanged
+    assert float(env.observations.noise_scale_vec[48]) == pytest.approx(0.06)
+    base_noise = env.observations.noise_scale_vec[:48]  # the base terms' noise is unchanged
+    torch.testing.assert_close(base_noise, torch.tensor(
         [0.2] * 3 + [0.05] * 3 + [0.05] * 3 + [0.0] * 3 + [0.01] * 12 + [0.075] * 12 + [0.0] * 12))
     diffs = []
     for _ in range(200):
@@ -86,13 +87,13 @@ def test_observation_term_is_scaled_and_noised_as_declared(env):
     assert 0.95 * 0.06 < peak <= 0.06 * (1 + 1e-5)  # uniform in +-0.06: 800 draws come near the bound
     try:  # noise on/off and its level are live: the next observations read them
         env.cfg.noise.noise_level = 0.5
-        assert float(env.noise_scale_vec[48]) == pytest.approx(0.03)
+        assert float(env.observations.noise_scale_vec[48]) == pytest.approx(0.03)
         env.cfg.noise.add_noise = False
         env.compute_observations()
         torch.testing.assert_close(env.obs_dict["policy"], env.obs_dict["critic"])
     finally:
         env.cfg.noise.add_noise, env.cfg.noise.noise_level = True, 1.0
-    assert float(env.noise_scale_vec[48]) == pytest.approx(0.06)
+    assert float(env.observations.noise_scale_vec[48]) == pytest.approx(0.06)
 
 
 def test_reward_term_keeps_its_buffer_and_reads_its_parameter(env):
@@ -102,7 +103,7 @@ def test_reward_term_keeps_its_buffer_and_reads_its_parameter(env):
     assert env.reward_scales["slow_time"] == pytest.approx(0.5 * DT)
     assert env.reward_scales["base_above_half_metre"] == pytest.approx(0.25 * DT)
     env.root_lin_vel_w[:] = torch.tensor([[0.1, 0.0, 0.0], [0.0, 0.2, 0.0], [0.5, 0.0, 0.0], [0.0, 0.0, 0.0]])
-    env._refresh_base_state()
+    env.refresh_base_state()
     env.compute_reward()
     env.compute_reward()
     torch.testing.assert_close(env.slow_time, torch.tensor([2 * DT, 2 * DT, 0.0, 2 * DT]))
@@ -163,3 +164,37 @@ def test_a_buffer_may_not_replace_an_env_attribute():
     cfg.env.num_envs = 2
     with pytest.raises(TypeError, match="_reward_action_memory declares the buffer 'actions'"):
         Clobbering(cfg, device="cpu")
+
+
+def test_an_env_class_names_its_terms_and_methods_replace_them_keeping_their_declarations():
+    """``terms`` lists term modules and functions; an ``_obs_``/``_reward_`` method is a term, and one without a
+    decorator that replaces a declared term keeps its scale, noise, buffers and use of the feet."""
+
+    @observation(scale="base_z", noise="base_z")
+    def base_z(env):
+        return env.root_pos[:, 2:3]
+
+    class Named(LeggedRobot):
+        terms = LeggedRobot.terms + (base_z,)
+
+    class Overriding(PatientAnymal):
+        def _obs_base_z(self):
+            return self.root_pos[:, 2:3] * 0
+
+        def _reward_feet_air_time(self):
+            return self.feet_air_time.sum(dim=1)
+
+    named = collect_terms(Named)
+    assert named.observations["base_z"] is base_z and named.rewards["tracking_lin_vel"].params == ("tracking_sigma",)
+    assert "base_z" not in collect_terms(LeggedRobot).observations
+    terms = collect_terms(Overriding)
+    z, air = terms.observations["base_z"], terms.rewards["feet_air_time"]
+    assert (z.scale, z.noise, z.fn) == ("base_z", "base_z", Overriding._obs_base_z)
+    assert set(air.buffers) == {"feet_air_time", "last_contacts"} and air.feet
+    assert air.fn is Overriding._reward_feet_air_time
+    assert terms.rewards["slow_time"].params == ("slow_speed",)
+    with pytest.raises(TypeError, match="Broken.terms holds 3"):
+        class Broken(LeggedRobot):
+            terms = (3,)
+
+        collect_terms(Broken)
