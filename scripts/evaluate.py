@@ -10,6 +10,7 @@ needs no --config_file: the run recorded that file.
 from __future__ import annotations
 
 from legged_lab.runs.evaluation import evaluate_policy, format_table, load_for_evaluation, summarize, write_results
+from legged_lab.runs.folders import checkpoint_iteration
 from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import TRAINING_FLAGS, build_parser, parse_args, positive_int, run_or_exit
 
@@ -19,7 +20,7 @@ def evaluate(args) -> list[dict]:
     per_episode = evaluate_policy(trained.env, trained.policy, args.episodes,
                                   progress=lambda line: print(line, flush=True))
     rows = summarize(per_episode)
-    it = trained.checkpoint.stem.split("_")[1]
+    it = checkpoint_iteration(trained.checkpoint)
     meta = {"task": args.task, "checkpoint": str(trained.checkpoint), "episodes": args.episodes,
             "num_envs": trained.env.num_envs}
     csv_path, json_path = write_results(rows, trained.run_dir / f"evaluation_{it}", meta)

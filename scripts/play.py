@@ -23,6 +23,7 @@ import torch  # noqa: E402
 
 from legged_lab import task_registry  # noqa: E402
 from legged_lab.deploy.bundle import export_bundle  # noqa: E402
+from legged_lab.runs.folders import checkpoint_iteration  # noqa: E402
 from legged_lab.runs.trained import load_trained  # noqa: E402
 from legged_lab.task_registry import TaskOptions  # noqa: E402
 from legged_lab.utils.cli import TRAINING_FLAGS, build_parser, parse_args, positive_int, run_or_exit  # noqa: E402
@@ -110,7 +111,7 @@ def play(args) -> None:
     trained = load_trained(args.task, TaskOptions.from_args(args),
                            prepare_env_cfg=lambda cfg: prepare_play_cfg(cfg, args.num_envs, overridden_keys(args.set)))
     env, runner, policy = trained.env, trained.runner, trained.policy
-    it = trained.checkpoint.stem.split("_")[1]
+    it = checkpoint_iteration(trained.checkpoint)
     out = trained.run_dir
     runner.export_policy_to_jit(str(out / "exported"), "policy.pt")
     export_bundle(env, policy, out / "exported", task_registry.resolve_name(args.task), trained.checkpoint)

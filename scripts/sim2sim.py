@@ -17,6 +17,7 @@ from legged_lab.deploy import sim2sim
 from legged_lab.deploy.bundle import export_bundle, load_bundle
 from legged_lab.deploy.mujoco_robot import Perturbation, check_added_mass
 from legged_lab.robots.description import ROOT_BODY
+from legged_lab.runs.folders import checkpoint_iteration
 from legged_lab.runs.trained import load_trained
 from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import (
@@ -49,7 +50,7 @@ def run(args) -> None:
     result, traces = sim2sim.compare(trained.env, trained.policy, bundle, task, trained.checkpoint, args.segment_s,
                                      duration["s"], perturbation)
     print(sim2sim.format_report(result))
-    it = trained.checkpoint.stem.split("_")[1]
+    it = checkpoint_iteration(trained.checkpoint)
     tag = f"_{args.tag}" if args.tag else ""
     json_path, png = sim2sim.write_report(result, traces, bundle.contract["control"]["dt"],
                                           trained.run_dir / "sim2sim" / f"sim2sim_{it}{tag}")

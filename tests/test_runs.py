@@ -20,7 +20,7 @@ import torch
 from legged_lab import task_registry
 from legged_lab.algorithms.rsl_rl_compat import TAGS
 from legged_lab.envs.base.legged_robot import LeggedRobot
-from legged_lab.runs.folders import get_load_path
+from legged_lab.runs.folders import checkpoint_iteration, checkpoint_name, checkpoints, get_load_path
 from legged_lab.runs.runner import make_runner
 from legged_lab.task_registry import TaskError, TaskOptions
 from legged_lab.utils.plots import read_scalars
@@ -112,7 +112,7 @@ def test_a_signal_saves_the_current_iteration_and_exits_without_a_traceback(tmp_
     assert len(saved) == 1, output[-3000:]
     (run,) = runs_in(tmp_path / "flat_anymal_c")
     # model_0.pt (save_interval 50) and the iteration the signal came in
-    checkpoint = max(run.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
+    checkpoint = checkpoints(run)[-1]
     assert str(checkpoint) in saved[0]
     state = torch.load(checkpoint, weights_only=False)
     assert state["iter"] >= 1 and "actor_state_dict" in state and "optimizer_state_dict" in state
@@ -122,6 +122,20 @@ def test_a_signal_saves_the_current_iteration_and_exits_without_a_traceback(tmp_
 
 # ------------------------------------------------------------------------------------------------
 # checkpoints
+def test_checkpoint_names_round_trip_and_other_files_are_not_checkpoints(tmp_path):
+    """The one name builder and parser every tool uses: the iteration comes back from the name, a run's
+    checkpoints are ordered by it (10 after 9), and files that only look alike are not checkpoints."""
+    assert checkpoint_name(250) == "model_250.pt" and checkpoint_iteration(tmp_path / "model_250.pt") == 250
+    assert checkpoint_iteration(checkpoint_name(0)) == 0
+    for name in ("model_best.pt", "model_12.pt.tmp", "policy.pt", "model_3_old.pt"):
+        (tmp_path / name).write_bytes(b"")
+        with pytest.raises(ValueError, match="not a checkpoint name"):
+            checkpoint_iteration(tmp_path / name)
+    for iteration in (10, 9, 100):
+        (tmp_path / checkpoint_name(iteration)).write_bytes(b"")
+    assert [checkpoint_iteration(p) for p in checkpoints(tmp_path)] == [9, 10, 100]
+
+
 def cubebot_runner(num_envs: int = 2):
     env_cfg, train_cfg = task_registry.get_cfgs("cubebot")
     env_cfg.env.num_envs = num_envs

@@ -20,6 +20,7 @@ from legged_lab.utils.errors import UserError
 
 DEFAULT_LOG_ROOT = Path("logs")  # under the working directory; --log_root overrides
 RUN_STAMP = re.compile(r"\d{4}-\d{2}-\d{2}_\d{2}-\d{2}-\d{2}(?:_(?P<name>.*?))?(?:__\d+)?")
+CHECKPOINT_NAME = re.compile(r"model_(?P<iteration>\d+)\.pt")
 
 
 class RunError(UserError, LookupError):
@@ -64,10 +65,22 @@ def run_name_of(run_dir: Path) -> str:
         return (match.group("name") or "") if match else run_dir.name
 
 
+def checkpoint_name(iteration: int) -> str:
+    """The file name of the checkpoint saved after ``iteration``: 'model_<iteration>.pt'."""
+    return f"model_{int(iteration)}.pt"
+
+
+def checkpoint_iteration(path: str | os.PathLike) -> int:
+    """The iteration in a checkpoint's file name ('.../model_250.pt' -> 250); ValueError for another name."""
+    match = CHECKPOINT_NAME.fullmatch(Path(path).name)
+    if match is None:
+        raise ValueError(f"{Path(path).name!r} is not a checkpoint name (model_<iteration>.pt)")
+    return int(match["iteration"])
+
+
 def checkpoints(run: Path) -> list[Path]:
     """A run's model_<iteration>.pt files, by iteration."""
-    return sorted((p for p in run.glob("model_*.pt") if re.fullmatch(r"model_\d+\.pt", p.name)),
-                  key=lambda p: int(p.stem.split("_")[1]))
+    return sorted((p for p in run.glob("model_*.pt") if CHECKPOINT_NAME.fullmatch(p.name)), key=checkpoint_iteration)
 
 
 def get_load_path(root: Path, load_run: str = "-1", checkpoint: int = -1) -> Path:
@@ -93,7 +106,7 @@ def get_load_path(root: Path, load_run: str = "-1", checkpoint: int = -1) -> Pat
         raise RunError(f"run {run} has no model_*.pt checkpoint")
     if int(checkpoint) == -1:
         return models[-1]
-    path = run / f"model_{int(checkpoint)}.pt"
+    path = run / checkpoint_name(checkpoint)
     if not path.is_file():
         raise RunError(f"checkpoint {path.name} not in {run}; available: {', '.join(p.name for p in models)}")
     return path

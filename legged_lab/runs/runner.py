@@ -25,7 +25,15 @@ from legged_lab import task_registry
 from legged_lab.algorithms.logger import RunLogger
 from legged_lab.algorithms.rsl_rl_compat import OnPolicyRunner, checkpoint_iteration, next_iteration, set_next_iteration
 from legged_lab.envs.base.legged_robot_config import LeggedRobotCfgPPO, train_cfg_to_rsl_rl
-from legged_lab.runs.folders import RunError, experiment_dir, get_load_path, new_run_dir, run_name_of, save_configs
+from legged_lab.runs.folders import (
+    RunError,
+    checkpoint_name,
+    experiment_dir,
+    get_load_path,
+    new_run_dir,
+    run_name_of,
+    save_configs,
+)
 from legged_lab.task_registry import TaskOptions
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -182,7 +190,7 @@ class Runner(OnPolicyRunner):
                 self._saving = True  # further signals are ignored: saving and flushing take milliseconds
                 saved = None
                 if not stop.at_once and self.logger.writer is not None:
-                    saved = Path(self.logger.log_dir) / f"model_{self.current_learning_iteration}.pt"
+                    saved = Path(self.logger.log_dir) / checkpoint_name(self.current_learning_iteration)
                     self.save(str(saved))
                 self._close_writer()
                 raise TrainingStopped(stop.signum, self.current_learning_iteration, saved, stop.at_once,

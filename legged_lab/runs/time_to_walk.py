@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from legged_lab.runs.folders import RunError, checkpoints
+from legged_lab.runs.folders import RunError, checkpoint_iteration, checkpoints
 
 TAG = "Episode_Reward/tracking_lin_vel"
 
@@ -84,7 +84,7 @@ def evaluated_crossings(task: str, run_dir: Path, start: float, thresholds: list
         raise RunError(f"run {run_dir} has no model_*.pt checkpoint to evaluate")
     curve = []
     for path in paths:
-        iteration = int(path.stem.split("_")[1])
+        iteration = checkpoint_iteration(path)
         options = TaskOptions(device=device, load_run=str(run_dir), checkpoint=iteration, overrides=tuple(overrides))
         trained = load_for_evaluation(task, options, episodes)
         value = float(evaluate_policy(trained.env, trained.policy, episodes)[quantity].double().mean())
