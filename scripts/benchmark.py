@@ -30,6 +30,7 @@ import argparse
 import gc
 import json
 import time
+from collections.abc import Callable
 from datetime import datetime
 from pathlib import Path
 
@@ -63,48 +64,39 @@ def _timed(fn, steps: int, device) -> float:
     return time.perf_counter() - start
 
 
-# The simulator's state that a physics step carries to the next (MuJoCo's integration state and warm start).
-STATE_FIELDS = ("qpos", "qvel", "act", "history", "plastic", "ctrl", "qacc_warmstart", "qfrc_applied", "xfrc_applied",
-                "eq_active", "mocap_pos", "mocap_quat", "userdata", "time")
 SAMPLED_STATES = 8  # states of the env stage the physics stage starts from, evenly spread over its timed steps
+State = dict[str, torch.Tensor]  # a Simulator.state_snapshot()
 
 
-def simulator_state(env) -> list[torch.Tensor]:
-    """The simulator's STATE_FIELDS that this model has, as torch views of its warp arrays."""
-    return [t for t in (wp.to_torch(getattr(env.sim.d, name)) for name in STATE_FIELDS) if t.numel()]
-
-
-def timed_sampling_states(fn, steps: int, device, state: list[torch.Tensor], samples: int):
-    """Time ``steps`` calls of fn in ``samples`` equal runs, copying ``state`` after each run (untimed): the
-    seconds, and the copies (the last one is the state the calls end in)."""
+def timed_sampling_states(fn, steps: int, device, snapshot: Callable[[], State], samples: int):
+    """Time ``steps`` calls of fn in ``samples`` equal runs, taking a ``snapshot()`` after each run (untimed): the
+    seconds, and the snapshots (the last one is the state the calls end in)."""
     samples = min(samples, steps)
     seconds, copies = 0.0, []
     for k in range(samples):
         seconds += _timed(fn, (k + 1) * steps // samples - k * steps // samples, device)
-        copies.append([t.clone() for t in state])
+        copies.append(snapshot())
     return seconds, copies
 
 
-def env_physics(env, steps: int, states: list[list[torch.Tensor]]) -> float:
-    """Physics steps/s of the env's physics alone (``env._simulate``: decimation x [actuator + MuJoCo Warp step]),
-    as a CUDA graph on CUDA, from ``states`` of the simulator (``simulator_state`` copies), taken in turn: every
-    call first restores the next one, so that the calls simulate control steps of the worlds as the env stage
-    went through them (robots standing, walking, falling and reset; a robot left to itself would collapse, and
-    lying bodies cost the solver and the heightfield collision more than walking ones do). The restores alone
+def env_physics(env, steps: int, states: list[State]) -> float:
+    """Physics steps/s of the env's physics alone (``env.simulate``: decimation x [actuator + MuJoCo Warp step]),
+    as a CUDA graph on CUDA, from ``states`` of the simulator (``Simulator.state_snapshot`` copies), taken in turn:
+    every call first restores the next one, so that the calls simulate control steps of the worlds as the env
+    stage went through them (robots standing, walking, falling and reset; a robot left to itself would collapse,
+    and lying bodies cost the solver and the heightfield collision more than walking ones do). The restores alone
     are timed and subtracted. The simulator is left in the last state; an actuator's own state (a network's
     history, a motor model's lag) goes on from the calls, which changes what it computes, not the work."""
-    live = simulator_state(env)
-    stacked = [torch.stack(copies) for copies in zip(*states, strict=True)]  # per field: [states, ...]
+    stacked = {name: torch.stack([state[name] for state in states]) for name in states[0]}  # [states, ...]
     turn = torch.zeros(1, dtype=torch.long, device=env.device)  # on the device: a graph replay advances it
 
     def restore():
-        for target, source in zip(live, stacked, strict=True):
-            target.copy_(source.index_select(0, turn)[0])
+        env.sim.restore_state({name: fields.index_select(0, turn)[0] for name, fields in stacked.items()})
         turn.add_(1).remainder_(len(states))
 
     def control_step():
         restore()
-        env._simulate()
+        env.simulate()
 
     physics = CapturedStage(control_step, "the env's physics", None, env.device, env.sim.wp_device, enabled=True)
     restoring = CapturedStage(restore, "the state restore", None, env.device, env.sim.wp_device, enabled=True)
@@ -191,7 +183,7 @@ def benchmark_one(task: str, num_envs: int, device: str, steps: int, iterations:
     # Bytes the env holds: warp's pool (Model, Data) plus torch's allocations (env buffers, the step graph).
     env_bytes = (wp.get_mempool_used_mem_current(device) - warp_before
                  + torch.cuda.memory_allocated(dev) - torch_before) if cuda else 0
-    env_step_s, states = timed_sampling_states(random_step, steps, dev, simulator_state(env), SAMPLED_STATES)
+    env_step_s, states = timed_sampling_states(random_step, steps, dev, env.sim.state_snapshot, SAMPLED_STATES)
     env_step_s /= steps
     physics = env_physics(env, steps, states)  # from states these steps went through
     result = {

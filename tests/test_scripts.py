@@ -322,40 +322,39 @@ def test_benchmark_times_the_physics_from_states_the_env_steps_went_through_and_
     """The ceiling's physics runs from states the timed env steps went through (standing, walking and falling
     robots), sampled evenly over them: the calls start from those states in turn, each simulates the same
     control step from the same state, and the env is left in the last state the env steps reached."""
-    import warp as wp
-
     from legged_lab import task_registry
     from legged_lab.task_registry import TaskOptions
-    from scripts.benchmark import STATE_FIELDS, env_physics, simulator_state, timed_sampling_states
+    from scripts.benchmark import env_physics, timed_sampling_states
 
     env, _ = task_registry.make_env("anymal_flat", TaskOptions(device="cpu", num_envs=4, seed=1))
     env.reset()
-    fields = {name: wp.to_torch(getattr(env.sim.d, name)) for name in STATE_FIELDS}
     stepped = []
 
     def env_step():
         env.step(torch.rand(env.num_envs, env.num_actions) * 2 - 1)
-        stepped.append({name: t.clone() for name, t in fields.items()})
+        stepped.append(env.sim.state_snapshot())
 
-    seconds, states = timed_sampling_states(env_step, 6, env.device, simulator_state(env), 3)
+    seconds, states = timed_sampling_states(env_step, 6, env.device, env.sim.state_snapshot, 3)
     assert seconds > 0.0 and len(stepped) == 6 and len(states) == 3
     sampled = [stepped[1], stepped[3], stepped[5]]  # after every second step
-    starts, ends, simulate = [], [], env._simulate
+    starts, ends, simulate = [], [], env.simulate
 
     def recorded_simulate():
-        starts.append({name: t.clone() for name, t in fields.items()})
+        starts.append(env.sim.state_snapshot())
         simulate()
-        ends.append({name: t.clone() for name, t in fields.items()})
+        ends.append(env.sim.state_snapshot())
 
-    env._simulate = recorded_simulate
+    env.simulate = recorded_simulate
     assert env_physics(env, 3, states) > 0.0
     assert len(starts) == 2 + 3  # warm-up, capture (eager on the CPU), then the timed calls
     order = [0, 1, 0, 1, 2]  # the timed calls start from the first state again
     assert not torch.equal(sampled[0]["qpos"], sampled[2]["qpos"])  # states the test can tell apart
-    for name in fields:
+    left = env.sim.state_snapshot()
+    assert {"qpos", "qvel", "qacc_warmstart", "time"} <= left.keys()
+    for name in left:
         assert all(torch.equal(start[name], sampled[k][name]) for start, k in zip(starts, order, strict=True)), name
         assert torch.equal(ends[0][name], ends[2][name]) and torch.equal(ends[1][name], ends[3][name]), name
-        assert torch.equal(fields[name], sampled[2][name]), name  # left where the env steps ended
+        assert torch.equal(left[name], sampled[2][name]), name  # left where the env steps ended
     assert torch.allclose(ends[4]["time"], sampled[2]["time"] + env.dt)  # one control step: decimation physics steps
 
 

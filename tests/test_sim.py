@@ -183,6 +183,31 @@ def test_reset_touches_only_masked_worlds(clean_anymal):
     assert bool((cmd[:, :2].abs() <= 1.0).all()) and bool((cmd[:, 2].abs() <= 1.5).all())
 
 
+def test_a_restored_state_snapshot_repeats_the_physics_after_it(anymal_env):
+    """restore_state(state_snapshot()) puts back everything the next physics step starts from (joint state,
+    torques, the solver's warm start, time): the steps after a restore repeat those after the snapshot, bit for
+    bit, although the state moved on in between. A snapshot of other fields is refused."""
+    driven = _DrivenSim(anymal_env, "T", kp=[0.0] * 12, kd=[0.0] * 12)
+    driven.sim.ctrl[:] = torch.linspace(-20.0, 20.0, 12)
+    driven.sim.step()
+    snapshot = driven.sim.state_snapshot()
+    assert {"qpos", "qvel", "ctrl", "qacc_warmstart", "time"} <= snapshot.keys()
+    for _ in range(3):
+        driven.sim.step()
+    after = driven.sim.state_snapshot()
+    driven.sim.ctrl[:] = 0.0
+    driven.sim.step()  # moves on from another state
+    assert not torch.equal(driven.sim.qpos, after["qpos"])
+    driven.sim.restore_state(snapshot)
+    for _ in range(3):
+        driven.sim.step()
+    again = driven.sim.state_snapshot()
+    for name in after:
+        assert torch.equal(again[name], after[name]), name
+    with pytest.raises(KeyError, match="a state snapshot holds"):
+        driven.sim.restore_state({"qpos": snapshot["qpos"]})
+
+
 # ------------------------------------------------------------------------------------------------
 # (c) time-outs vs terminations
 def test_time_out_vs_base_contact(clean_anymal):

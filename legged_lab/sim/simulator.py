@@ -74,6 +74,10 @@ def announce_compiling() -> None:
           "later runs load them)", flush=True)
 
 
+# The state a physics step carries to the next: MuJoCo's integration state and the solver's warm start.
+STATE_FIELDS = ("qpos", "qvel", "act", "history", "plastic", "ctrl", "qacc_warmstart", "qfrc_applied", "xfrc_applied",
+                "eq_active", "mocap_pos", "mocap_quat", "userdata", "time")
+
 # Overflows that mean lost contacts or constraints (the solver's iteration cap is not one of them).
 _SERIOUS_OVERFLOW = int(
     mjw.OverflowType.NEFC | mjw.OverflowType.NJMAX_NNZ | mjw.OverflowType.BROADPHASE
@@ -170,6 +174,8 @@ class Simulator:
         self.reset_mask = t(self._reset_mask)
         # Per-world model fields (present only if listed in per_world_fields).
         self.model_fields = {name: t(getattr(self.m, name)) for name in per_world_fields}
+        # The STATE_FIELDS this model has (an empty one, e.g. act without actuator states, is left out).
+        self._state = {name: view for name in STATE_FIELDS if (view := t(getattr(self.d, name))).numel()}
 
         if self.wp_device.is_cuda:
             # One stream for warp and torch: torch ops and warp launches run in the order they are issued,
@@ -232,6 +238,20 @@ class Simulator:
                 RuntimeWarning, stacklevel=2,
             )
             self.overflow.zero_()
+
+    def state_snapshot(self) -> dict[str, torch.Tensor]:
+        """A copy of every world's state that the next physics step starts from (STATE_FIELDS this model has,
+        by name): ``restore_state`` of it makes the following steps repeat the ones after the copy."""
+        return {name: view.clone() for name, view in self._state.items()}
+
+    def restore_state(self, snapshot: dict[str, torch.Tensor]) -> None:
+        """Write a ``state_snapshot`` (or tensors of its shapes, e.g. one of several stacked snapshots) back into
+        the simulator. Derived quantities (positions, contacts) follow at the next step or ``forward()``. No host
+        synchronization: it can run inside a captured CUDA graph."""
+        if snapshot.keys() != self._state.keys():
+            raise KeyError(f"a state snapshot holds {sorted(self._state)}; got {sorted(snapshot)}")
+        for name, view in self._state.items():
+            view.copy_(snapshot[name])
 
     def get_mjdata(self, world: int = 0) -> mujoco.MjData:
         """Copy one world's state into a host MjData (for rendering)."""

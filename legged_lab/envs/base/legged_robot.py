@@ -441,7 +441,7 @@ class LeggedRobot(VecEnv):
         """The step's device work, in order (tensor work only: no host reads, no branches on tensor values).
         Returns what the step hands out besides the persistent buffers: observations, logs, time-outs."""
         self._apply_actions(actions)
-        self._simulate()
+        self.simulate()
         self.episode_length_buf += 1
         self._refresh_base_state()
         self._post_physics_step_callback()
@@ -473,7 +473,7 @@ class LeggedRobot(VecEnv):
             return scaled + self.default_dof_pos
         return scaled
 
-    def _simulate(self) -> None:
+    def simulate(self) -> None:
         """One control step: decimation physics steps, each with the actuator's torques for its own state.
         Contact forces are read after the control step only: computed in its last substep alone."""
         decimation = self.cfg.control.decimation
