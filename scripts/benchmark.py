@@ -42,7 +42,7 @@ from legged_lab.runs.runner import make_runner
 from legged_lab.task_registry import TaskOptions
 from legged_lab.utils.cli import ArgumentParser, positive_int, run_or_exit
 from legged_lab.utils.cuda_graph import CapturedStage
-from legged_lab.utils.hardware import card_name, package_versions, source_commit
+from legged_lab.utils.hardware import card_name, configure_torch_threads, package_versions, source_commit
 from legged_lab.utils.plots import pyplot
 from legged_lab.utils.validation import check_device
 
@@ -295,6 +295,7 @@ def run(args) -> None:
     stages = tuple(s for s in STAGES if s in args.stages)
     device = args.device or task_registry.default_device()
     check_device(device)
+    configure_torch_threads(device)
     tasks = task_registry.task_names() if args.task == ["all"] else args.task
     for task in tasks:  # every task and --set key before the first measurement, which can take minutes
         task_registry.check_cfgs(task, *task_registry.get_cfgs(task, TaskOptions(device=device, overrides=args.set)))

@@ -28,6 +28,8 @@ import argparse
 import sys
 import time
 
+import torch
+
 from legged_lab import task_registry
 from legged_lab.runs.folders import load_task_file_of_run
 from legged_lab.runs.runner import TrainingStopped, make_runner
@@ -57,8 +59,9 @@ def train(task: str, options: TaskOptions, headless: bool = True, multi_gpu: boo
         require_display(VIEWER_FIX)  # before anything is built
     options = options.replace(device=options.resolved_device)
     if options.device == "cpu":
-        print(f"note: training on the CPU with {env_cfg.env.num_envs} envs: correct but slow; "
-              "a CUDA GPU runs thousands of envs (--device cuda)")
+        print(f"note: training on the CPU with {env_cfg.env.num_envs} envs and {torch.get_num_threads()} torch "
+              "thread(s) (OMP_NUM_THREADS sets them): correct but slow; a CUDA GPU runs thousands of envs "
+              "(--device cuda)")
     print(f"task {task_registry.resolve_name(task)}: {env_cfg.env.num_envs} envs on {options.device}"
           + (f", rank {info.rank} of {info.world_size}" if info.world_size > 1 else ""))
     imports_s = seconds_since_process_start()  # Python, torch, Warp and MuJoCo Warp loaded, configs resolved

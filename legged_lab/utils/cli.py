@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from legged_lab.utils.errors import UserError
+from legged_lab.utils.hardware import configure_torch_threads
 from legged_lab.utils.validation import check_device
 
 
@@ -120,6 +121,7 @@ def parse_args(parser: argparse.ArgumentParser, argv=None) -> argparse.Namespace
         sys.exit(0)
     if args.device is not None:
         run_or_exit(lambda: check_device(args.device))
+    configure_torch_threads(args.device or task_registry.default_device())
     return args
 
 
