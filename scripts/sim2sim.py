@@ -48,7 +48,7 @@ def run(args) -> None:
                                 seed=args.seed or 0)
     bundle = load_bundle(folder)
     result, traces = sim2sim.compare(trained.env, trained.policy, bundle, task, trained.checkpoint, args.segment_s,
-                                     duration["s"], perturbation)
+                                     duration["s"], perturbation, progress=lambda line: print(line, flush=True))
     print(sim2sim.format_report(result))
     it = checkpoint_iteration(trained.checkpoint)
     tag = f"_{args.tag}" if args.tag else ""

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from collections.abc import Callable
 from pathlib import Path
 
 import mujoco
@@ -23,6 +24,7 @@ from legged_lab.deploy.bundle import Bundle
 from legged_lab.deploy.mujoco_robot import MujocoRobot, OnnxPolicy, Perturbation
 from legged_lab.deploy.observations import quat_rotate_inverse
 from legged_lab.utils.plots import plot_traces
+from legged_lab.utils.progress import Progress
 
 # The scripted commands: a label and, per command (lin_vel_x, lin_vel_y, ang_vel_yaw), a fraction of the range's
 # bound on that side (0.5: half the range's maximum; -0.5: half its minimum).
@@ -116,9 +118,10 @@ def body_ids(model: mujoco.MjModel, names: list[str]) -> list[int]:
     return ids
 
 
-def run_warp(env, policy, commands: np.ndarray, judged_bodies: list[str]) -> Trace:
+def run_warp(env, policy, commands: np.ndarray, judged_bodies: list[str],
+             on_step: Callable[[], None] = lambda: None) -> Trace:
     """The env (world 0) under ``policy`` (rsl-rl's actor) with ``commands`` (steps, 3) written every step.
-    ``judged_bodies``: bodies of the env's model whose heights are recorded."""
+    ``judged_bodies``: bodies of the env's model whose heights are recorded; ``on_step`` is called after each."""
     trace = Trace()
     bodies = body_ids(env.mj_model, judged_bodies)
     with torch.inference_mode():
@@ -135,13 +138,15 @@ def run_warp(env, policy, commands: np.ndarray, judged_bodies: list[str]) -> Tra
             trace.dof_vel.append(env.dof_vel[0].cpu().numpy().copy())
             trace.fell.append(bool(env.reset_buf[0]) and not bool(env.time_out_buf[0]))
             trace.body_heights.append(env.body_pos[0, bodies, 2].cpu().numpy().copy())
+            on_step()
     return trace
 
 
 def run_mujoco(robot: MujocoRobot, policy: OnnxPolicy, commands: np.ndarray, start: tuple,
-               judged_bodies: list[str]) -> Trace:
+               judged_bodies: list[str], on_step: Callable[[], None] = lambda: None) -> Trace:
     """Plain MuJoCo from the state ``start`` (qpos, qvel) with ``commands``; a fall restarts it from there.
-    ``judged_bodies``: bodies of the bundle's MJCF whose heights are recorded."""
+    ``judged_bodies``: bodies of the bundle's MJCF whose heights are recorded; ``on_step`` is called after each
+    step."""
     trace = Trace()
     bodies = body_ids(robot.model, judged_bodies)
     robot.reset(*start)
@@ -159,6 +164,7 @@ def run_mujoco(robot: MujocoRobot, policy: OnnxPolicy, commands: np.ndarray, sta
         trace.fell.append(fell)
         if fell:
             robot.reset(*start)
+        on_step()
     return trace
 
 
@@ -233,8 +239,10 @@ def plot_comparison(traces: dict[str, Trace], dt: float, path: Path, title: str,
 
 
 def compare(env, policy, bundle: Bundle, task: str, checkpoint: Path, segment_s: float, duration_s: float,
-            perturbation: Perturbation | None = None) -> tuple[dict, dict[str, Trace]]:
-    """Run the script in both simulators; returns the JSON-able result and the traces."""
+            perturbation: Perturbation | None = None, progress: Callable[[str], None] | None = None
+            ) -> tuple[dict, dict[str, Trace]]:
+    """Run the script in both simulators; returns the JSON-able result and the traces. ``progress`` (e.g. print)
+    gets a line, with the time left, at every tenth of the steps of both."""
     contract = bundle.contract
     perturbation = perturbation or Perturbation()
     segments = command_script(contract, segment_s, duration_s)
@@ -244,8 +252,10 @@ def compare(env, policy, bundle: Bundle, task: str, checkpoint: Path, segment_s:
     robot = MujocoRobot(bundle, perturbation)
     judged = env.judged_bodies()
     names = list(judged.values())
-    traces = {SIMULATORS[0]: run_warp(env, policy, commands, names),
-              SIMULATORS[1]: run_mujoco(robot, OnnxPolicy(bundle), commands, start, names)}
+    shown = Progress(2 * len(commands), f"running the script in {' and then '.join(SIMULATORS)}",
+                     emit=progress or (lambda line: None))
+    traces = {SIMULATORS[0]: run_warp(env, policy, commands, names, shown.advance),
+              SIMULATORS[1]: run_mujoco(robot, OnnxPolicy(bundle), commands, start, names, shown.advance)}
     commanded = bool(contract["commands"]["names"])
     result = {"task": task, "checkpoint": str(checkpoint), "bundle": str(bundle.folder),
               "duration_s": len(commands) * contract["control"]["dt"], "commands": contract["commands"]["names"],

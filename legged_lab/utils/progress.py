@@ -1,4 +1,5 @@
-"""A progress line at every tenth of a long loop (play, evaluation), for runs that take minutes on a CPU."""
+"""A progress line with the time left at every tenth of a long loop (play, evaluation, dof_test's video, sim2sim),
+for runs that take minutes on a CPU."""
 
 from __future__ import annotations
 
@@ -9,20 +10,25 @@ from pathlib import Path
 
 
 class Progress:
-    """``advance()`` once per iteration; prints '<label>: <done>/<total> <unit>, <elapsed> s' every tenth."""
+    """``advance()`` once per iteration; every tenth prints '<label>: <done>/<total> <unit>, <elapsed> s, about
+    <remaining> s left' (the remaining time at the mean pace so far), and '..., done' at the end."""
 
     def __init__(self, total: int, label: str, unit: str = "steps", emit: Callable[[str], None] | None = None,
-                 parts: int = 10) -> None:
+                 parts: int = 10, clock: Callable[[], float] = time.perf_counter) -> None:
         self.total, self.label, self.unit = total, label, unit
         self.emit = emit or (lambda line: print(line, flush=True))
         self.every = max(1, total // parts)
         self.done = 0
-        self.start = time.perf_counter()
+        self.clock = clock
+        self.start = clock()
 
     def advance(self, n: int = 1) -> None:
         before, self.done = self.done, self.done + n
         if self.done // self.every > before // self.every or self.done == self.total:
-            self.emit(f"{self.label}: {self.done}/{self.total} {self.unit}, {time.perf_counter() - self.start:.0f} s")
+            elapsed = self.clock() - self.start
+            left = "done" if self.done >= self.total else \
+                f"about {elapsed * (self.total - self.done) / self.done:.0f} s left"
+            self.emit(f"{self.label}: {self.done}/{self.total} {self.unit}, {elapsed:.0f} s, {left}")
 
 
 def seconds_since_process_start() -> float | None:
