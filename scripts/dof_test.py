@@ -32,7 +32,7 @@ def dof_test(args) -> dict:
     env_cfg, _ = task_registry.get_cfgs(task, options)  # --set overrides (e.g. a gain) apply
     output = Path(args.output) if args.output else Path(args.log_root or DEFAULT_LOG_ROOT) / "dof_test" / task
     result = run_dof_test(env_cfg, device=options.resolved_device, seconds_per_joint=args.seconds_per_joint,
-                          output=output, video=args.video, name=task)
+                          output=output, video=args.video, name=task, progress=lambda line: print(line, flush=True))
     print(format_table(result))
     for note in result["notes"]:
         print(f"note: {note}")

@@ -21,7 +21,11 @@ SECONDS = 0.5  # per joint: short, but long enough for every joint to follow its
 def cubebot_result(tmp_path_factory):
     env_cfg, _ = task_registry.get_cfgs("cubebot")
     out = tmp_path_factory.mktemp("dof_cubebot")
-    return run_dof_test(env_cfg, device="cpu", seconds_per_joint=SECONDS, output=out, name="cubebot"), out
+    lines = []
+    result = run_dof_test(env_cfg, device="cpu", seconds_per_joint=SECONDS, output=out, name="cubebot",
+                          progress=lines.append)
+    result["progress"] = lines
+    return result, out
 
 
 @pytest.fixture(scope="module")
@@ -62,6 +66,14 @@ def test_cubebot_wheels_follow_the_speed_ramp(cubebot_result):
     assert saved["joints"]["wheel_px_joint"]["reached_range"] == pytest.approx(
         joints["wheel_px_joint"]["reached_range"])
     assert not (out / "dof_test.mp4").exists()  # no video unless asked
+
+
+def test_the_sweep_reports_progress_with_the_time_left(cubebot_result):
+    result, _ = cubebot_result
+    steps, lines = result["steps_per_joint"], result["progress"]
+    assert len(lines) == 10 and lines[0].startswith(f"sweeping 6 joints: {steps // 10}/{steps} steps, ")
+    assert all("s left" in line for line in lines[:-1]) and lines[-1].endswith(f"{steps}/{steps} steps, "
+                                                                              f"{lines[-1].split(', ')[1]}, done")
 
 
 def test_anymal_joints_move_the_right_way(anymal_result):

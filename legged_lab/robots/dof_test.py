@@ -34,6 +34,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -44,6 +45,7 @@ from legged_lab.envs.base.legged_robot import _match_by_name, joint_drive
 from legged_lab.robots.description import ROOT_BODY, build_robot
 from legged_lab.sim.simulator import Simulator
 from legged_lab.utils.plots import pyplot, save_figure
+from legged_lab.utils.progress import Progress
 
 RANGE_MARGIN = 0.05  # P sweeps stop this fraction of the range short of each URDF limit
 UNLIMITED_AMPLITUDE = 1.5  # rad either side of the default for joints without finite limits
@@ -221,12 +223,14 @@ def _analyze(control_type: str, cmd, pos, vel, tau, held_pos, held_vel, lower, u
 
 def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, output: str | Path | None = None,
                  video: bool = False, name: str | None = None, lift: float = DEFAULT_LIFT,
-                 settle_s: float = DEFAULT_SETTLE_S, verbose: bool = False) -> dict:
+                 settle_s: float = DEFAULT_SETTLE_S, verbose: bool = False,
+                 progress: Callable[[str], None] | None = None) -> dict:
     """Sweep every actuated joint of ``env_cfg``'s robot on its own and flag what looks wrong.
 
     ``env_cfg`` is not modified. With ``output`` a folder, writes dof_test.png, dof_test.json and
     (with ``video``) dof_test.mp4 there. Returns the results: per joint (in model order) the ranges,
-    torque, tracking error and flags, the recorded traces, and the paths written.
+    torque, tracking error and flags, the recorded traces, and the paths written. ``progress`` (e.g. print) gets
+    a line, with the time left, at every tenth of the sweep (minutes on a CPU with a video).
     """
     name = name or env_cfg.asset.name or "robot"
     control_type = env_cfg.control.control_type
@@ -270,6 +274,8 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
 
     keys = ("target", "position", "velocity", "torque", "held_position", "held_velocity")
     record = {k: torch.zeros(steps, nu, device=dev) for k in keys}
+    shown = Progress(steps, f"sweeping {nu} joints" + (" and recording" if recorder is not None else ""),
+                     emit=progress or (lambda line: None))
     for k in range(steps):
         # World j drives joint j; the others hold.
         actuator.target.copy_(torch.where(eye, f32(commands[k]).expand(nw, nu), hold_t))
@@ -284,6 +290,7 @@ def run_dof_test(env_cfg, device: str = "cpu", seconds_per_joint: float = 2.0, o
             for j in range(nu):
                 recorder.world = j
                 recorder.capture()
+        shown.advance()
     sim.check_overflow()
     traces = {key: value.cpu().double().numpy() for key, value in record.items()}
 
