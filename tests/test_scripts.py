@@ -239,6 +239,7 @@ def test_evaluate_writes_its_table_and_judges_cubebot_without_corner_starts(tmp_
     run = next((tmp_path / "cubebot").iterdir())
     saved = json.loads((run / "evaluation_0.json").read_text())
     assert saved["episodes"] == 8 and "corner_height/second_half_mean" in out.stdout
+    assert saved["reward_total"] in out.stdout and "reward/total = reward/sum_of_terms" in saved["reward_total"]
     assert "evaluating (1 x 8 episodes): 50/500 steps" in out.stdout  # progress, every tenth of the steps
     assert "evaluating (1 x 8 episodes): 500/500 steps" in out.stdout
     assert {row["quantity"] for row in saved["results"]} >= {"corner_height/second_half_mean", "standing_on_corner"}
@@ -256,6 +257,34 @@ def test_evaluate_writes_its_table_and_judges_cubebot_without_corner_starts(tmp_
     assert load_trained("cubebot", asked).env.cfg.init_state.corner_start_fraction == 1.0  # kept
     options = options.replace(num_envs=4)  # analyses in the training configuration keep the aids
     assert load_trained("cubebot", options, keep_training_aids=True).env.cfg.init_state.corner_start_fraction == 0.25
+
+
+def test_evaluation_reports_the_clipped_total_and_the_sum_of_terms_and_says_which_is_which():
+    """With rewards.only_positive_rewards (anymal's default) reward/total sums each step's reward clipped at zero,
+    the reward PPO learned from; reward/sum_of_terms is the sum of the per-term sums. Flailing joints make the
+    penalties win, so the two differ; without the clip they are equal. The rule says so in words."""
+    from legged_lab import task_registry
+    from legged_lab.runs.evaluation import episode_quantities, evaluate_policy, reward_total_rule
+    from legged_lab.task_registry import TaskOptions
+
+    results = {}
+    for clip in (True, False):
+        options = TaskOptions(device="cpu", num_envs=4, seed=1, overrides=(
+            "env.episode_length_s=0.3", f"rewards.only_positive_rewards={clip}"))
+        env, _ = task_registry.make_env("anymal_flat", options)
+        generator = torch.Generator().manual_seed(0)
+        per_episode = evaluate_policy(env, lambda obs, g=generator: torch.randn(4, 12, generator=g) * 3.0, 4)
+        assert list(per_episode)[:2] == ["reward/total", "reward/sum_of_terms"] == episode_quantities(env)[:2]
+        terms = sum(v for k, v in per_episode.items() if k.startswith("reward/") and k not in
+                    ("reward/total", "reward/sum_of_terms"))
+        torch.testing.assert_close(per_episode["reward/sum_of_terms"], terms)
+        results[clip] = (per_episode, reward_total_rule(env))
+    clipped, rule = results[True]
+    assert (clipped["reward/total"] >= 0).all() and (clipped["reward/sum_of_terms"] < 0).all()
+    assert "max(0, the sum of its terms)" in rule and "only_positive_rewards" in rule
+    unclipped, rule = results[False]
+    torch.testing.assert_close(unclipped["reward/total"], unclipped["reward/sum_of_terms"])
+    assert "reward/total = reward/sum_of_terms" in rule
 
 
 def test_cubebot_study_trains_the_four_presets_and_writes_one_table(tmp_path):

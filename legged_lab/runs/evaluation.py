@@ -29,9 +29,10 @@ def evaluate_policy(env, policy, episodes: int, progress: Callable[[str], None] 
 
     Every round resets all worlds and runs one full episode length; a world's first episode of the
     round is counted (a world that terminates early contributes its shorter episode). Returns, per
-    episode: ``reward/<term>`` (sum of the scaled term), ``reward/total``, ``<metric>/sum`` and
-    ``<metric>/second_half_mean`` for each of the env's task metrics, and the env's summary.
-    ``progress`` (e.g. print) gets a line at every tenth of the steps.
+    episode: ``reward/total`` (the reward the policy was trained on, ``reward_total_rule`` says how it is made),
+    ``reward/sum_of_terms`` (the sum of the terms, unclipped), ``reward/<term>`` (sum of the scaled term),
+    ``<metric>/sum`` and ``<metric>/second_half_mean`` for each of the env's task metrics, and the env's summary.
+    ``progress`` (e.g. print) gets a line, with the time left, at every tenth of the steps.
     """
     rounds = math.ceil(episodes / env.num_envs)
     per_episode: dict[str, list[torch.Tensor]] = {}
@@ -49,6 +50,7 @@ def evaluate_policy(env, policy, episodes: int, progress: Callable[[str], None] 
                 obs, rewards, dones, _ = env.step(policy(obs))
                 w = active.float()
                 _add(sums, "reward/total", rewards * w)
+                _add(sums, "reward/sum_of_terms", sum(env.step_rewards.values(), torch.zeros_like(rewards)) * w)
                 for name, rew in env.step_rewards.items():
                     _add(sums, f"reward/{name}", rew * w)
                 second_half = w * float(t >= steps // 2)
@@ -70,10 +72,20 @@ def evaluate_policy(env, policy, episodes: int, progress: Callable[[str], None] 
 
 def episode_quantities(env) -> list[str]:
     """The names of evaluate_policy's per-episode results for ``env``, in its order."""
-    names = ["reward/total", *(f"reward/{name}" for name in env.step_rewards)]
+    names = ["reward/total", "reward/sum_of_terms", *(f"reward/{name}" for name in env.step_rewards)]
     names += [f"{metric}/{aggregate}" for metric in env.task_metrics() for aggregate in ("sum", "second_half_mean")]
     names += list(env.episode_summary({name: torch.zeros(1, device=env.device) for name in names}))
     return names
+
+
+def reward_total_rule(env) -> str:
+    """How evaluate_policy's ``reward/total`` is made from the terms of ``env``'s rewards, in words."""
+    if not env.cfg.rewards.only_positive_rewards:
+        return "reward/total: each step's reward is the sum of its terms (reward/total = reward/sum_of_terms)"
+    clipped = ("max(0, the sum of the terms other than termination) + termination" if "termination" in env.reward_scales
+               else "max(0, the sum of its terms)")
+    return (f"reward/total: each step's reward is {clipped} (rewards.only_positive_rewards), the reward the policy "
+            "was trained on, so it is not reward/sum_of_terms")
 
 
 def _add(sums: dict, key: str, value: torch.Tensor) -> None:
