@@ -8,9 +8,11 @@
 
 Writes into the run's folder: exported/ (policy.onnx, policy.json and robot.xml: the deployable bundle,
 docs/deploy.md; policy.pt, TorchScript) and plots/play_<it>.png; with --headless also videos/play_<it>.mp4,
-a PNG frame and a contact sheet of frames, videos/play_<it>_sheet.png. Without --headless the viewer runs
-until its window closes (or --steps): arrows and , . set the velocity command, Space pauses, Backspace
-resets, Enter pushes, Page Down / Up switch the followed robot, H shows the height scan, F contact forces.
+a PNG frame and a contact sheet of frames, videos/play_<it>_sheet.png. --headless replays one episode on a
+GPU; on the CPU, where software rendering sets the pace, 250 steps at 25 video frames a second (a minute or
+so). Without --headless the viewer runs until its window closes (or --steps): arrows and , . set the velocity
+command, Space pauses, Backspace resets, Enter pushes, Page Down / Up switch the followed robot, H shows the
+height scan, F contact forces.
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ from legged_lab.viewer.interactive import FIX as VIEWER_FIX  # noqa: E402
 from legged_lab.viewer.interactive import play_interactive  # noqa: E402
 from legged_lab.viewer.window import require_display  # noqa: E402
 
+CPU_STEPS = 250  # --headless on the CPU without --steps: 5 s of a 50 Hz policy instead of a whole episode
+CPU_VIDEO_FPS = 25  # on the CPU the video keeps every frame up to this rate: software GL's frames are the cost
 PLAY_SETTINGS = {  # legged_gym's play settings, as {dotted path: value}; the terrain's on a heightfield only
     "env.num_envs": lambda cfg: min(cfg.env.num_envs, 16),
     "domain_rand.randomize_friction": lambda cfg: False,
@@ -80,8 +84,14 @@ class TraceRecorder:
         return plot_traces(series, self.env.dt, path, title=title)
 
 
-def record_headless(env, policy, steps: int, record_video: bool, traces: TraceRecorder):
-    """Run ``steps`` control steps; returns the VideoRecorder (None without a video)."""
+def video_stride(env, device: str) -> int:
+    """Control steps per video frame: every step on a GPU, at most CPU_VIDEO_FPS frames a second on the CPU."""
+    return 1 if device != "cpu" else max(1, round(1.0 / (env.dt * CPU_VIDEO_FPS)))
+
+
+def record_headless(env, policy, steps: int, record_video: bool, traces: TraceRecorder, stride: int = 1):
+    """Run ``steps`` control steps, recording a video frame after every ``stride``-th; returns the
+    VideoRecorder (None without a video)."""
     recorder = None
     if record_video:
         try:
@@ -96,10 +106,10 @@ def record_headless(env, policy, steps: int, record_video: bool, traces: TraceRe
     obs = env.get_observations()
     shown = Progress(steps, f"playing {env.num_envs} worlds" + (" and recording" if recorder is not None else ""))
     with torch.inference_mode():
-        for _ in range(steps):
+        for step in range(steps):
             obs, _, _, _ = env.step(policy(obs))
             traces()
-            if recorder is not None:
+            if recorder is not None and step % stride == stride - 1:
                 recorder.capture()
             shown.advance()
     return recorder
@@ -125,20 +135,29 @@ def play(args) -> None:
         if steps:
             print(f"plot: {traces.plot(out / 'plots' / f'play_{it}.png', title)}")
         return
-    recorder = record_headless(env, policy, args.steps or env.max_episode_length, not args.no_video, traces)
+    on_cpu = env.device.type == "cpu"  # software rendering: a shorter replay and fewer frames by default
+    steps = args.steps or (min(CPU_STEPS, env.max_episode_length) if on_cpu else env.max_episode_length)
+    stride = video_stride(env, env.device.type)
+    recorder = record_headless(env, policy, steps, not args.no_video, traces, stride)
     print(f"plot: {traces.plot(out / 'plots' / f'play_{it}.png', title)}")
-    if recorder is not None:
-        video = recorder.save(out / "videos" / f"play_{it}.mp4", fps=1.0 / env.dt)
+    if recorder is None:
+        return
+    if recorder.frames:
+        video = recorder.save(out / "videos" / f"play_{it}.mp4", fps=1.0 / (env.dt * stride))
         frame = recorder.save_frame(out / "videos" / f"play_{it}.png", index=len(recorder.frames) // 2)
-        sheet = recorder.save_contact_sheet(out / "videos" / f"play_{it}_sheet.png", env.dt, title=title)
-        recorder.close()
+        sheet = recorder.save_contact_sheet(out / "videos" / f"play_{it}_sheet.png", env.dt * stride, title=title)
         print(f"video: {video}  frame: {frame}  contact sheet: {sheet}")
+    else:
+        print(f"note: no video: {steps} step(s) are fewer than the {stride} of one video frame")
+    recorder.close()
 
 
 def main(argv=None) -> None:
     parser = build_parser("Replay a trained policy.", without=TRAINING_FLAGS)
     parser.add_argument("--steps", type=positive_int,
-                        help="control steps to replay (default: one episode; in the viewer: until it closes)")
+                        help=f"control steps to replay (default with --headless: one episode on a GPU, {CPU_STEPS} "
+                             f"on the CPU, where the video keeps at most {CPU_VIDEO_FPS} frames a second; in the "
+                             "viewer: until it closes)")
     parser.add_argument("--no_video", action="store_true", help="--headless: skip the video")
     args = parse_args(parser, argv)
     run_or_exit(lambda: play(args))
