@@ -37,7 +37,7 @@ from legged_lab.runs.time_to_walk import evaluated_crossings, first_crossings, p
 from legged_lab.task_registry import TaskOptions, default_device
 from legged_lab.utils.cli import ArgumentParser, fail, finite_float, non_negative_int, positive_int, run_or_exit
 from legged_lab.utils.config import ConfigError
-from legged_lab.utils.hardware import card_name, package_versions, source_commit
+from legged_lab.utils.hardware import card_name, configure_torch_threads, package_versions, source_commit
 from legged_lab.utils.startup import parse_phases
 from legged_lab.utils.validation import check_device
 
@@ -116,6 +116,7 @@ def main(argv=None) -> None:
     measure = run_or_exit(lambda: task_measure(args.task, args.set))
     if args.device is not None:
         run_or_exit(lambda: check_device(args.device))
+    configure_torch_threads(args.device or default_device())  # its evaluations; train.py sets its own
     extra = (["--device", args.device] if args.device else []) + (
         ["--max_iterations", str(args.max_iterations)] if args.max_iterations is not None else [])
     if measure is None:
