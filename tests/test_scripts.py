@@ -48,6 +48,16 @@ def test_training_writes_checkpoints_and_configs(trained_run):
     assert '"task": "anymal_flat"' in saved and '"seed": 3' in saved and '"device": "cpu"' in saved
 
 
+def test_play_on_the_cpu_keeps_at_most_25_video_frames_a_second_and_every_step_on_a_gpu():
+    from types import SimpleNamespace
+
+    from scripts.play import CPU_VIDEO_FPS, video_stride
+
+    assert CPU_VIDEO_FPS == 25
+    assert video_stride(SimpleNamespace(dt=0.02), "cpu") == 2 and video_stride(SimpleNamespace(dt=0.005), "cpu") == 8
+    assert video_stride(SimpleNamespace(dt=0.05), "cpu") == 1 and video_stride(SimpleNamespace(dt=0.02), "cuda") == 1
+
+
 def test_play_loads_exports_records_and_torchscript_matches_actor(trained_run):
     log_root = trained_run.parents[1]
     out = run_script("play.py", "--task=anymal_flat", f"--log_root={log_root}", "--device=cpu", "--steps=15",
