@@ -148,8 +148,14 @@ def test_sim2sim_reports_the_judged_corner_height_in_both_simulators(tmp_path):
     corner_height) and in plain MuJoCo (the bundle's body of that name), and reports its second-half mean."""
     env, policy = build("cubebot", overrides=CONVERGED)
     bundle = load_bundle(export_bundle(env, policy, tmp_path, "cubebot"))
-    result, traces = sim2sim.compare(env, policy, bundle, "cubebot", tmp_path / "model_0.pt", 0.2, 0.6)
+    lines = []
+    result, traces = sim2sim.compare(env, policy, bundle, "cubebot", tmp_path / "model_0.pt", 0.2, 0.6,
+                                     progress=lines.append)
     warp, plain = (traces[name].arrays()["body_heights"][:, 0] for name in sim2sim.SIMULATORS)
+    steps = 2 * len(warp)  # both simulators' steps, with the time left
+    label = "running the script in MuJoCo Warp and then MuJoCo"
+    assert lines[0].startswith(f"{label}: {steps // 10}/{steps} steps, ") and lines[0].endswith("s left")
+    assert lines[-1].startswith(f"{label}: {steps}/{steps} steps, ") and lines[-1].endswith("done")
     assert warp[-1] == pytest.approx(float(env.corner_height[0]))
     assert warp[-1] != pytest.approx(float(env.root_pos[0, 2]), abs=1e-2)  # a corner, not the cube's centre
     np.testing.assert_allclose(plain, warp, atol=1e-3)
@@ -252,6 +258,7 @@ def test_sim2sim_script_runs_both_simulators_from_a_trained_checkpoint(tmp_path)
     header = next(i for i, line in enumerate(lines) if line.startswith("quantity"))
     assert lines[header].split()[1:] == ["MuJoCo", "Warp", "MuJoCo"]
     assert lines[header + 1].startswith("lin_vel_error (m/s)") and any(line.startswith("falls") for line in lines)
+    assert any(line.startswith("running the script in MuJoCo Warp and then MuJoCo: ") for line in lines[:header])
     result = json.loads((run / "sim2sim" / "sim2sim_0.json").read_text())
     assert (run / "sim2sim" / "sim2sim_0.png").stat().st_size > 10_000
     assert [s["label"] for s in result["segments"]] == [label for label, _ in sim2sim.SCRIPT]
