@@ -48,6 +48,16 @@ def test_training_writes_checkpoints_and_configs(trained_run):
     assert '"task": "anymal_flat"' in saved and '"seed": 3' in saved and '"device": "cpu"' in saved
 
 
+def test_play_on_the_cpu_keeps_at_most_25_video_frames_a_second_and_every_step_on_a_gpu():
+    from types import SimpleNamespace
+
+    from scripts.play import CPU_VIDEO_FPS, video_stride
+
+    assert CPU_VIDEO_FPS == 25
+    assert video_stride(SimpleNamespace(dt=0.02), "cpu") == 2 and video_stride(SimpleNamespace(dt=0.005), "cpu") == 8
+    assert video_stride(SimpleNamespace(dt=0.05), "cpu") == 1 and video_stride(SimpleNamespace(dt=0.02), "cuda") == 1
+
+
 def test_play_loads_exports_records_and_torchscript_matches_actor(trained_run):
     log_root = trained_run.parents[1]
     out = run_script("play.py", "--task=anymal_flat", f"--log_root={log_root}", "--device=cpu", "--steps=15",
@@ -240,6 +250,7 @@ def test_evaluate_writes_its_table_and_judges_cubebot_without_corner_starts(tmp_
     run = next((tmp_path / "cubebot").iterdir())
     saved = json.loads((run / "evaluation_0.json").read_text())
     assert saved["episodes"] == 8 and "corner_height/second_half_mean" in out.stdout
+    assert saved["reward_total"] in out.stdout and "reward/total = reward/sum_of_terms" in saved["reward_total"]
     assert "evaluating (1 x 8 episodes): 50/500 steps" in out.stdout  # progress, every tenth of the steps
     assert "evaluating (1 x 8 episodes): 500/500 steps" in out.stdout
     assert {row["quantity"] for row in saved["results"]} >= {"corner_height/second_half_mean", "standing_on_corner"}
@@ -257,6 +268,34 @@ def test_evaluate_writes_its_table_and_judges_cubebot_without_corner_starts(tmp_
     assert load_trained("cubebot", asked).env.cfg.init_state.corner_start_fraction == 1.0  # kept
     options = options.replace(num_envs=4)  # analyses in the training configuration keep the aids
     assert load_trained("cubebot", options, keep_training_aids=True).env.cfg.init_state.corner_start_fraction == 0.25
+
+
+def test_evaluation_reports_the_clipped_total_and_the_sum_of_terms_and_says_which_is_which():
+    """With rewards.only_positive_rewards (anymal's default) reward/total sums each step's reward clipped at zero,
+    the reward PPO learned from; reward/sum_of_terms is the sum of the per-term sums. Flailing joints make the
+    penalties win, so the two differ; without the clip they are equal. The rule says so in words."""
+    from legged_lab import task_registry
+    from legged_lab.runs.evaluation import episode_quantities, evaluate_policy, reward_total_rule
+    from legged_lab.task_registry import TaskOptions
+
+    results = {}
+    for clip in (True, False):
+        options = TaskOptions(device="cpu", num_envs=4, seed=1, overrides=(
+            "env.episode_length_s=0.3", f"rewards.only_positive_rewards={clip}"))
+        env, _ = task_registry.make_env("anymal_flat", options)
+        generator = torch.Generator().manual_seed(0)
+        per_episode = evaluate_policy(env, lambda obs, g=generator: torch.randn(4, 12, generator=g) * 3.0, 4)
+        assert list(per_episode)[:2] == ["reward/total", "reward/sum_of_terms"] == episode_quantities(env)[:2]
+        terms = sum(v for k, v in per_episode.items() if k.startswith("reward/") and k not in
+                    ("reward/total", "reward/sum_of_terms"))
+        torch.testing.assert_close(per_episode["reward/sum_of_terms"], terms)
+        results[clip] = (per_episode, reward_total_rule(env))
+    clipped, rule = results[True]
+    assert (clipped["reward/total"] >= 0).all() and (clipped["reward/sum_of_terms"] < 0).all()
+    assert "max(0, the sum of its terms)" in rule and "only_positive_rewards" in rule
+    unclipped, rule = results[False]
+    torch.testing.assert_close(unclipped["reward/total"], unclipped["reward/sum_of_terms"])
+    assert "reward/total = reward/sum_of_terms" in rule
 
 
 def test_cubebot_study_trains_the_four_presets_and_writes_one_table(tmp_path):
@@ -323,40 +362,39 @@ def test_benchmark_times_the_physics_from_states_the_env_steps_went_through_and_
     """The ceiling's physics runs from states the timed env steps went through (standing, walking and falling
     robots), sampled evenly over them: the calls start from those states in turn, each simulates the same
     control step from the same state, and the env is left in the last state the env steps reached."""
-    import warp as wp
-
     from legged_lab import task_registry
     from legged_lab.task_registry import TaskOptions
-    from scripts.benchmark import STATE_FIELDS, env_physics, simulator_state, timed_sampling_states
+    from scripts.benchmark import env_physics, timed_sampling_states
 
     env, _ = task_registry.make_env("anymal_flat", TaskOptions(device="cpu", num_envs=4, seed=1))
     env.reset()
-    fields = {name: wp.to_torch(getattr(env.sim.d, name)) for name in STATE_FIELDS}
     stepped = []
 
     def env_step():
         env.step(torch.rand(env.num_envs, env.num_actions) * 2 - 1)
-        stepped.append({name: t.clone() for name, t in fields.items()})
+        stepped.append(env.sim.state_snapshot())
 
-    seconds, states = timed_sampling_states(env_step, 6, env.device, simulator_state(env), 3)
+    seconds, states = timed_sampling_states(env_step, 6, env.device, env.sim.state_snapshot, 3)
     assert seconds > 0.0 and len(stepped) == 6 and len(states) == 3
     sampled = [stepped[1], stepped[3], stepped[5]]  # after every second step
     starts, ends, simulate = [], [], env.simulate
 
     def recorded_simulate():
-        starts.append({name: t.clone() for name, t in fields.items()})
+        starts.append(env.sim.state_snapshot())
         simulate()
-        ends.append({name: t.clone() for name, t in fields.items()})
+        ends.append(env.sim.state_snapshot())
 
     env.simulate = recorded_simulate
     assert env_physics(env, 3, states) > 0.0
     assert len(starts) == 2 + 3  # warm-up, capture (eager on the CPU), then the timed calls
     order = [0, 1, 0, 1, 2]  # the timed calls start from the first state again
     assert not torch.equal(sampled[0]["qpos"], sampled[2]["qpos"])  # states the test can tell apart
-    for name in fields:
+    left = env.sim.state_snapshot()
+    assert {"qpos", "qvel", "qacc_warmstart", "time"} <= left.keys()
+    for name in left:
         assert all(torch.equal(start[name], sampled[k][name]) for start, k in zip(starts, order, strict=True)), name
         assert torch.equal(ends[0][name], ends[2][name]) and torch.equal(ends[1][name], ends[3][name]), name
-        assert torch.equal(fields[name], sampled[2][name]), name  # left where the env steps ended
+        assert torch.equal(left[name], sampled[2][name]), name  # left where the env steps ended
     assert torch.allclose(ends[4]["time"], sampled[2]["time"] + env.dt)  # one control step: decimation physics steps
 
 

@@ -50,7 +50,7 @@ class TaskReport:
     def episode_quantities(self) -> list[str]:
         """The names of evaluation's per-episode results, in its order (legged_lab.runs.evaluation)."""
         env = self.env
-        names = ["reward/total", *(f"reward/{name}" for name in env.step_rewards)]
+        names = ["reward/total", "reward/sum_of_terms", *(f"reward/{name}" for name in env.step_rewards)]
         names += [f"{metric}/{aggregate}" for metric in self.task_metrics()
                   for aggregate in ("sum", "second_half_mean")]
         names += list(self.episode_summary({name: torch.zeros(1, device=env.device) for name in names}))
