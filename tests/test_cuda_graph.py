@@ -250,3 +250,22 @@ def test_a_config_two_envs_were_built_from_refreshes_both():
     assert [float(t) for t in tensors] == [0.5, 0.5]
     with pytest.raises(ConfigError, match=_fixed("rewards.clip")):
         cfg.rewards.clip = False
+
+
+def test_an_episode_length_set_after_the_build_ends_the_next_episodes(make_anymal):
+    # rsl-rl's VecEnv attribute: the termination kernel reads it from device memory, so the step (captured or
+    # not) times the worlds out at the new length.
+    env = make_anymal(2)
+    env.reset()
+    built = env.max_episode_length
+    try:
+        env.max_episode_length = 3
+        zeros = torch.zeros(env.num_envs, env.num_actions)
+        ends = []
+        for _ in range(6):
+            env.step(zeros)
+            ends.append(env.time_out_buf.tolist())
+        assert ends == [[False, False], [False, False], [True, True]] * 2
+    finally:
+        env.max_episode_length = built
+    assert int(env.max_episode_length_tensor) == built

@@ -21,7 +21,7 @@ class Terminations:
         self.unstable_resets = torch.zeros((), dtype=torch.long, device=dev)  # unstable worlds reset since the start
         self._kernel = TerminationKernel(
             sim.qpos, sim.qvel, sim.deepest_penetration(), env.contact_forces, env.termination_contact_indices,
-            env.episode_length_buf, env.max_episode_length, env.live.scalar("sim.unstable_speed"),
+            env.episode_length_buf, env.max_episode_length_tensor, env.live.scalar("sim.unstable_speed"),
             env.live.scalar("sim.unstable_penetration"), self.unstable, self.time_out_buf, self.reset_buf,
             self.unstable_resets, sim.wp_device)
 

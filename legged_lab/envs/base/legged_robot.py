@@ -77,6 +77,7 @@ class LeggedRobot(VecEnv):
         self.num_envs = int(cfg.env.num_envs)
         self.dt = cfg.control.decimation * cfg.sim.dt
         self.max_episode_length_s = cfg.env.episode_length_s
+        self.max_episode_length_tensor = torch.zeros((), dtype=torch.long, device=self.device)
         self.max_episode_length = int(math.ceil(self.max_episode_length_s / self.dt - 1e-6))
         self.push_interval = int(math.ceil(cfg.domain_rand.push_interval_s / self.dt))
         self.velocity_commands = VelocityCommands(self)  # (checks commands.* before the robot loads)
@@ -247,6 +248,17 @@ class LeggedRobot(VecEnv):
 
     # ---------------------------------------------------------------------------------------------
     # VecEnv interface
+    @property
+    def max_episode_length(self) -> int:
+        """Steps of an episode (rsl-rl's VecEnv attribute). Setting it changes the next step's time-outs: the
+        termination kernel reads ``max_episode_length_tensor``, captured or not."""
+        return self._max_episode_length
+
+    @max_episode_length.setter
+    def max_episode_length(self, steps: int) -> None:
+        self._max_episode_length = int(steps)
+        self.max_episode_length_tensor.fill_(self._max_episode_length)
+
     def get_observations(self) -> TensorDict:
         return self.obs_dict
 

@@ -35,7 +35,7 @@ def _base_frame_kernel(root_quat: wp.array2d(dtype=float), lin_vel_w: wp.array2d
 def _termination_kernel(qpos: wp.array2d(dtype=float), qvel: wp.array2d(dtype=float),
                         deepest_penetration: wp.array(dtype=float), contact_forces: wp.array3d(dtype=float),
                         contact_bodies: wp.array(dtype=wp.int64), episode_length: wp.array(dtype=wp.int64),
-                        max_episode_length: wp.int64, unstable_speed_bound: wp.array(dtype=float),
+                        max_episode_length: wp.array(dtype=wp.int64), unstable_speed_bound: wp.array(dtype=float),
                         unstable_penetration_bound: wp.array(dtype=float),
                         unstable: wp.array(dtype=wp.bool), time_out: wp.array(dtype=wp.bool),
                         reset: wp.array(dtype=wp.int64), unstable_count: wp.array(dtype=wp.int64)):
@@ -58,7 +58,7 @@ def _termination_kernel(qpos: wp.array2d(dtype=float), qvel: wp.array2d(dtype=fl
         if wp.length(force) > 1.0:
             contact = 1
     timed_out = int(0)
-    if episode_length[i] >= max_episode_length and stable == 1:
+    if episode_length[i] >= max_episode_length[0] and stable == 1:
         timed_out = 1
     unstable[i] = stable == 0
     time_out[i] = timed_out == 1
@@ -93,20 +93,20 @@ class Terminations:
     unstable worlds (a non-finite position, a speed or a penetration out of bounds), in one launch: writes
     ``unstable``, ``time_out`` and ``reset`` and adds the unstable worlds to ``unstable_count``.
 
-    ``max_episode_length`` is fixed (the launch passes it as a number); the bounds of an unstable world are
-    0-d device tensors the kernel reads at every launch (live config values, utils.cuda_graph.LiveValues).
+    ``max_episode_length`` and the bounds of an unstable world are 0-d device tensors the kernel reads at every
+    launch (live values: the env's ``max_episode_length`` and config values, utils.cuda_graph.LiveValues).
     ``episode_length`` must stay the same tensor (utils.cuda_graph.StaticTensor)."""
 
     def __init__(self, qpos: torch.Tensor, qvel: torch.Tensor, deepest_penetration: torch.Tensor,
                  contact_forces: torch.Tensor, contact_bodies: torch.Tensor, episode_length: torch.Tensor,
-                 max_episode_length: int, unstable_speed: torch.Tensor, unstable_penetration: torch.Tensor,
+                 max_episode_length: torch.Tensor, unstable_speed: torch.Tensor, unstable_penetration: torch.Tensor,
                  unstable: torch.Tensor, time_out: torch.Tensor, reset: torch.Tensor, unstable_count: torch.Tensor,
                  device: wp.context.Device) -> None:
         self.device = device
         self.num_worlds = qpos.shape[0]
         self._contact_bodies = contact_bodies.to(torch.int64)  # kept: the warp view below is of its memory
         self._inputs = [_view(qpos), _view(qvel), _view(deepest_penetration), _view(contact_forces),
-                        _view(self._contact_bodies), _view(episode_length), wp.int64(max_episode_length),
+                        _view(self._contact_bodies), _view(episode_length), _view(max_episode_length),
                         _view(unstable_speed), _view(unstable_penetration),
                         _view(unstable), _view(time_out), _view(reset), _view(unstable_count)]
 
