@@ -85,7 +85,7 @@ def at_rest(env_class: type, env_cfg, seconds: float = DEFAULT_SECONDS) -> None:
     """Make ``env_cfg`` the stand check's: ``env_class``'s training aids off (noise, pushes and any of its own),
     no randomized friction or mass, every reset at ``init_state.pos`` and ``rot`` with the joints at their
     default angles and nothing moving, and an episode longer than ``seconds`` (no time-out during the check)."""
-    env_class.without_training_aids(env_cfg)
+    env_class.report_class.without_training_aids(env_cfg)
     env_cfg.domain_rand.randomize_friction = False
     env_cfg.domain_rand.randomize_base_mass = False
     s = env_cfg.init_state
