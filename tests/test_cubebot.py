@@ -9,6 +9,8 @@ other way. Every test sets the state it needs itself, so their order does not ma
 
 from __future__ import annotations
 
+import copy
+
 import mujoco
 import numpy as np
 import pytest
@@ -419,6 +421,7 @@ def test_corner_starts_take_the_configured_share_of_resets():
     assert 16 < int(on_corner.sum()) < 48
     rest_height = HALF * 3**0.5 + BUMPER + cfg.init_state.drop_height  # centre above the bottom corner
     torch.testing.assert_close(env.root_pos[on_corner, 2], torch.full((int(on_corner.sum()),), rest_height))
+    cfg = copy.deepcopy(cfg)  # a built env's config is sealed; its copy is an ordinary one
     cfg.init_state.corner_start_fraction = 0.0
     torch.manual_seed(0)
     plain = CubeBot(cfg, device="cpu")

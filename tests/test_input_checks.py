@@ -15,6 +15,7 @@ import pytest
 import torch
 
 from legged_lab import task_registry
+from legged_lab.algorithms.train_keys import move_legged_gym_keys
 from legged_lab.envs.base import legged_robot
 from legged_lab.envs.base.legged_robot import LeggedRobot
 from legged_lab.envs.base.legged_robot_config import TRAIN_RULES, LeggedRobotCfg, LeggedRobotCfgPPO, train_cfg_to_rsl_rl
@@ -150,8 +151,12 @@ def test_a_bad_train_value_is_one_config_error_before_rsl_rl_sees_it(path, value
 
 
 def test_every_rule_names_a_field_of_its_config():
+    recurrent = LeggedRobotCfgPPO()  # the rnn_* rules are for the fields a recurrent actor and critic have
+    recurrent.runner.policy_class_name = "ActorCriticRecurrent"
+    recurrent.policy.rnn_type, recurrent.policy.rnn_hidden_size, recurrent.policy.rnn_num_layers = "lstm", 64, 1
+    move_legged_gym_keys(recurrent, LeggedRobotCfgPPO())
     for rules, cfg in ((LeggedRobot.config_rules, LeggedRobotCfg()), (CubeBot.config_rules, task_registry.get_cfgs(
-            "cubebot")[0]), (TRAIN_RULES, LeggedRobotCfgPPO())):
+            "cubebot")[0]), (TRAIN_RULES, recurrent)):
         for path, _allowed in rules:
             get_by_path(cfg, path)  # raises for a path that is not there
 
