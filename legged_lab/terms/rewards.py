@@ -135,11 +135,6 @@ def feet_contact_forces(env, max_contact_force):
 
 
 # ---------------------------------------------------------------------------------------------
-def given_all(cfg) -> list[str]:
-    """Every term named in ``rewards.scales``, zero or not."""
-    return list(class_to_dict(cfg.rewards.scales))
-
-
 class Rewards:
     """The terms of ``terms`` with a non-zero ``rewards.scales`` entry, weighted and summed into ``env.rew_buf``.
 
@@ -149,7 +144,8 @@ class Rewards:
 
     def __init__(self, env, terms: dict[str, Term]) -> None:
         cfg, self.env = env.cfg, env
-        given = {k: v for k, v in class_to_dict(cfg.rewards.scales).items() if v != 0}
+        named = class_to_dict(cfg.rewards.scales)
+        given = {k: v for k, v in named.items() if v != 0}
         self.scales = {k: float(v) * env.dt for k, v in given.items()}
         for name in self.scales:
             if name not in terms:
@@ -170,7 +166,7 @@ class Rewards:
         dev, shape = env.device, (env.num_envs, len(names))
         self._scale_vec = torch.tensor([self.scales[k] for k in self.names], device=dev)
         self._termination_scale = torch.tensor(self.scales.get("termination", 0.0), device=dev)
-        self._zero_scales = [k for k in given_all(cfg) if k not in self.scales]
+        self._zero_scales = [k for k in named if k not in given]
         self.step_matrix = torch.zeros(shape, device=dev)
         self.episode_matrix = torch.zeros(shape, device=dev)
         self.last_episode_matrix = torch.zeros(shape, device=dev)  # each world's last finished episode
@@ -187,8 +183,7 @@ class Rewards:
         """The parameters and scales of the terms in use stay live; a scale that was 0 is fixed (the step does not
         compute its term)."""
         for name in self.scales:
-            term = self.terms.get(name)
-            for param in term.params if term is not None else ():
+            for param in self.terms[name].params:  # every scaled term is known (checked above)
                 live.value(f"rewards.{param}")  # a float becomes a device scalar; any other value stays fixed
         live.watch([f"rewards.scales.{name}" for name in self.scales], self._refresh_scales)
         for name in self._zero_scales:
