@@ -269,3 +269,14 @@ def test_an_episode_length_set_after_the_build_ends_the_next_episodes(make_anyma
     finally:
         env.max_episode_length = built
     assert int(env.max_episode_length_tensor) == built
+
+
+def test_a_reward_scale_that_was_zero_at_the_build_stays_fixed(make_anymal):
+    # anymal_flat builds with scales.termination = -0.0: the step computes no such term, so a scale set later
+    # could not take effect and is refused, naming why; a scale in use stays live.
+    env = make_anymal(2)
+    with pytest.raises(ConfigError, match=r"^rewards.scales.termination is fixed when the env is built \(it was 0, "
+                                          r"so the step does not compute the term\)"):
+        env.cfg.rewards.scales.termination = -1.0
+    assert env.cfg.rewards.scales.termination == 0.0
+    env.cfg.rewards.scales.torques = 2 * env.cfg.rewards.scales.torques  # live: no error
