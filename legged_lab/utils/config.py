@@ -160,12 +160,6 @@ def _check_type(path: str, current: Any, value: Any) -> Any:
     )
 
 
-def typed_value(path: str, current: Any, value: Any) -> Any:
-    """``value`` as the type of the config value ``path`` holds now (``current``): an int for a float field
-    becomes a float, a list for a tuple field a tuple; a value of another type is a ConfigError."""
-    return _check_type(path, current, value)
-
-
 def set_by_path(root: Any, path: str, value: Any) -> None:
     """Set ``root.a.b.c = value`` for ``path='a.b.c'``, type-checked against the current value.
 
@@ -269,9 +263,9 @@ class SealGuard(Protocol):
 def seal(cfg: Any, guard: SealGuard) -> None:
     """From now on an assignment to a value of ``cfg`` or of its sections goes through ``guard``:
     ``guard.check(path)`` refuses a value that may not change; one that may is type-checked against the value
-    it replaces (``typed_value``), stored, and handed to ``guard.changed(path)``. Lists and dicts of a sealed
-    config refuse changes in place (a live one is assigned whole). Sealing a config again (a second env built
-    from it) adds that env's guard; a guard that is gone (its env was collected) no longer counts, and a config
+    it replaces (as ``set_by_path`` checks it), stored, and handed to ``guard.changed(path)``. Lists and dicts
+    of a sealed config refuse changes in place (a live one is assigned whole). Sealing a config again (a second
+    env built from it) adds that env's guard; a guard that is gone (its env was collected) no longer counts, and a config
     left with none takes any value. A copy of a sealed config (copy.deepcopy, pickle) is an ordinary config."""
     _seal_section(cfg, "", weakref.ref(guard))
 
@@ -319,7 +313,7 @@ class _Sealed:
         old = getattr(self, name)
         if _is_section(old):
             raise ConfigError(f"{path} is a config section: set its values one by one")
-        object.__setattr__(self, name, _sealed_value(typed_value(path, old, value), path, guards))
+        object.__setattr__(self, name, _sealed_value(_check_type(path, old, value), path, guards))
         try:
             for guard in live:
                 guard.changed(path)
