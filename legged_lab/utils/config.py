@@ -265,8 +265,8 @@ def seal(cfg: Any, guard: SealGuard) -> None:
     ``guard.check(path)`` refuses a value that may not change; one that may is type-checked against the value
     it replaces (as ``set_by_path`` checks it), stored, and handed to ``guard.changed(path)``. Lists and dicts
     of a sealed config refuse changes in place (a live one is assigned whole). Sealing a config again (a second
-    env built from it) adds that env's guard; a guard that is gone (its env was collected) no longer counts, and a config
-    left with none takes any value. A copy of a sealed config (copy.deepcopy, pickle) is an ordinary config."""
+    env built from it) adds that env's guard; a guard that is gone (its env was collected) no longer counts, and
+    a config left with none takes any value. A copy of a sealed config (copy.deepcopy, pickle) is an ordinary config."""
     _seal_section(cfg, "", weakref.ref(guard))
 
 
